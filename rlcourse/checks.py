@@ -1,0 +1,89 @@
+"""The checks that the exercise notebooks' test cells call.
+
+Each check turns what the student's code returned into plain numbers (a numpy array of the
+expected dtype and shape) before comparing, so a returned object never decides its own
+equality, and fails with an ``AssertionError`` that says what was tried, what was expected
+and what came back.
+"""
+import numpy as np
+
+
+class CheckFailed(AssertionError):
+    """A test cell's check failed; the message is written for the student."""
+
+
+def _show(value) -> str:
+    text = np.array2string(np.asarray(value), precision=6, separator=", ", threshold=20)
+    return text if len(text) <= 400 else text[:400] + " ..."
+
+
+def as_array(value, what: str, shape=None, dtype=float) -> np.ndarray:
+    """``value`` as a numpy array of ``dtype`` (and ``shape``, if given), or a clear failure.
+
+    Args:
+        value: what the student's code returned.
+        what: the call that produced it, as the student would write it.
+        shape: the required shape, a tuple, or None for any.
+        dtype: float, int or bool.
+    """
+    try:
+        array = np.array(value, dtype=float if dtype is int else dtype)
+    except (TypeError, ValueError) as error:
+        raise CheckFailed(f"{what} should return numbers, but returned {value!r} ({error})") from None
+    if shape is not None and array.shape != tuple(shape):
+        raise CheckFailed(f"{what} should return shape {tuple(shape)}, but returned shape "
+                          f"{array.shape}: {_show(array)}")
+    if dtype is int:
+        if not np.all(np.isfinite(array)) or np.any(array != np.round(array)):
+            raise CheckFailed(f"{what} should return whole numbers, but returned {_show(array)}")
+        array = array.astype(np.int64)
+    return array
+
+
+def check_close(got, expected, what: str, atol: float = 1e-8, rtol: float = 1e-6) -> None:
+    """Fail unless ``got`` has ``expected``'s shape and matches it within the tolerances."""
+    expected = np.asarray(expected, dtype=float)
+    got = as_array(got, what, shape=expected.shape)
+    if not np.all(np.isfinite(got) == np.isfinite(expected)):
+        raise CheckFailed(f"{what}: expected {_show(expected)}, got {_show(got)} "
+                          "(look for a division by zero or an overflow)")
+    finite = np.isfinite(expected)
+    if not (np.allclose(got[finite], expected[finite], atol=atol, rtol=rtol)
+            and np.array_equal(got[~finite], expected[~finite])):
+        raise CheckFailed(f"{what}: expected {_show(expected)}, got {_show(got)}")
+
+
+def check_equal(got, expected, what: str) -> None:
+    """Fail unless ``got`` equals the integer (array) ``expected`` exactly."""
+    expected = np.asarray(expected, dtype=np.int64)
+    got = as_array(got, what, shape=expected.shape, dtype=int)
+    if not np.array_equal(got, expected):
+        raise CheckFailed(f"{what}: expected {_show(expected)}, got {_show(got)}")
+
+
+def check_in(got, allowed, what: str) -> int:
+    """Fail unless ``got`` is one integer from ``allowed``; return it."""
+    value = int(as_array(got, what, shape=(), dtype=int))
+    if value not in set(int(a) for a in allowed):
+        raise CheckFailed(f"{what}: expected one of {sorted(set(int(a) for a in allowed))}, got {value}")
+    return value
+
+
+def check_fraction(count: int, n: int, p: float, what: str, z: float = 5.0) -> None:
+    """Fail unless ``count`` successes in ``n`` draws fit a probability ``p``.
+
+    The tolerance is ``z`` binomial standard deviations (at least one draw), so a correct
+    implementation fails with probability below 1e-6 for z = 5 and a seeded check repeats.
+    """
+    fraction = count / n
+    tolerance = max(z * np.sqrt(p * (1 - p) / n), 1.0 / n)
+    if abs(fraction - p) > tolerance:
+        raise CheckFailed(f"{what}: expected a fraction of {p:.4f} (+- {tolerance:.4f} over {n} draws), "
+                          f"got {fraction:.4f} ({count} of {n})")
+
+
+def check_between(got, low: float, high: float, what: str) -> None:
+    """Fail unless the number ``got`` lies in ``[low, high]``."""
+    value = float(as_array(got, what, shape=()))
+    if not low <= value <= high:
+        raise CheckFailed(f"{what}: expected a value between {low:.4f} and {high:.4f}, got {value:.4f}")
