@@ -87,3 +87,30 @@ def check_between(got, low: float, high: float, what: str) -> None:
     value = float(as_array(got, what, shape=()))
     if not low <= value <= high:
         raise CheckFailed(f"{what}: expected a value between {low:.4f} and {high:.4f}, got {value:.4f}")
+
+
+class StepBudget:
+    """Wrap an environment so that a runaway loop fails a check instead of hanging.
+
+    After ``limit`` calls to ``step`` in one episode, the next call raises ``CheckFailed``
+    with ``message``. Everything else passes through to the wrapped environment.
+    """
+
+    def __init__(self, env, limit: int, message: str):
+        self._env, self._limit, self._message = env, limit, message
+        self.steps = 0
+        self.reset_seeds = []
+
+    def __getattr__(self, name):
+        return getattr(self._env, name)
+
+    def reset(self, *, seed=None, options=None):
+        self.steps = 0
+        self.reset_seeds.append(seed)
+        return self._env.reset(seed=seed, options=options)
+
+    def step(self, action):
+        if self.steps >= self._limit:
+            raise CheckFailed(self._message)
+        self.steps += 1
+        return self._env.step(action)

@@ -1,0 +1,16 @@
+# Chapters in the order of the lecture slides.
+format: jb-book
+root: book/index
+parts:
+  - caption: Chapters
+    numbered: true
+    chapters:
+      - file: book/ch01_intro
+      - file: book/ch02_bandits
+  - caption: Exercises
+    chapters:
+      - file: book/exercises/ch01_intro
+      - file: book/exercises/ch02_bandits
+  - caption: Reference
+    chapters:
+      - file: book/glossary

@@ -1,0 +1,156 @@
+"""Write the nbgrader source notebooks from the assignment specifications.
+
+    python -m autograder.notebooks           # (re)write notebooks/<name>/<name>.ipynb
+    python -m autograder.notebooks --check   # fail if a committed notebook is out of date
+
+A solution cell is the reference function's signature and docstring, then its body inside
+``### BEGIN SOLUTION`` / ``### END SOLUTION``; nbgrader's release replaces that region with
+a stub. Test cells are locked, carry their points, and keep their hidden part between
+``### BEGIN HIDDEN TESTS`` / ``### END HIDDEN TESTS``.
+"""
+import argparse
+import ast
+import importlib
+import inspect
+import pkgutil
+import sys
+import textwrap
+from pathlib import Path
+from string import Template
+
+import nbformat
+import numpy as np
+
+from autograder import assignments
+from autograder.spec import Assignment, Code, Exercise, Given, Markdown, Test
+
+REPO = Path(__file__).resolve().parent.parent
+NOTEBOOKS = REPO / "notebooks"
+KERNELSPEC = {"display_name": "Python 3 (ipykernel)", "language": "python", "name": "python3"}
+
+
+def all_assignments() -> list[Assignment]:
+    """Every ``ASSIGNMENT`` in ``autograder.assignments``, in module-name (= chapter) order."""
+    found = []
+    for info in sorted(pkgutil.iter_modules(assignments.__path__), key=lambda m: m.name):
+        module = importlib.import_module(f"{assignments.__name__}.{info.name}")
+        found.append(module.ASSIGNMENT)
+    return found
+
+
+def literal(value) -> str:
+    """Python source that evaluates to ``value`` exactly (floats by their shortest repr)."""
+    if isinstance(value, np.ndarray):
+        return f"np.array({literal(value.tolist())}, dtype=np.{value.dtype.name})"
+    if isinstance(value, np.generic):
+        return literal(value.item())
+    if isinstance(value, (list, tuple)):
+        items = ", ".join(literal(v) for v in value)
+        return f"[{items}]" if isinstance(value, list) else f"({items}{',' if len(value) == 1 else ''})"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{literal(k)}: {literal(v)}" for k, v in value.items()) + "}"
+    if isinstance(value, float) and not np.isfinite(value):
+        return f"float('{value}')"
+    if isinstance(value, (bool, int, float, str, type(None))):
+        return repr(value)
+    raise TypeError(f"cannot write {type(value).__name__} {value!r} as a literal")
+
+
+def exercise_source(function) -> str:
+    """The function's source with its body (after the docstring) marked as the solution."""
+    source = textwrap.dedent(inspect.getsource(function))
+    node = ast.parse(source).body[0]
+    if not isinstance(node, ast.FunctionDef) or ast.get_docstring(node) is None:
+        raise ValueError(f"{function.__qualname__}: an exercise must be a function with a docstring")
+    lines = source.splitlines()
+    body_start = node.body[1].lineno - 1 if len(node.body) > 1 else None
+    if body_start is None:
+        raise ValueError(f"{function.__qualname__}: no body after the docstring")
+    indent = " " * node.body[0].col_offset
+    head, body = lines[:body_start], lines[body_start:]
+    return "\n".join(head + [f"{indent}### BEGIN SOLUTION"] + body + [f"{indent}### END SOLUTION"])
+
+
+def test_source(test: Test) -> str:
+    values = {k: literal(v) for k, v in (test.expected() if test.expected else {}).items()}
+    visible = Template(textwrap.dedent(test.visible).strip()).substitute(values)
+    if not test.hidden:
+        return visible
+    hidden = Template(textwrap.dedent(test.hidden).strip()).substitute(values)
+    return f"{visible}\n\n### BEGIN HIDDEN TESTS\n{hidden}\n### END HIDDEN TESTS"
+
+
+def _meta(grade_id, *, grade=False, solution=False, locked=False, points=None):
+    meta = {"grade": grade, "grade_id": grade_id, "locked": locked,
+            "schema_version": 3, "solution": solution, "task": False}
+    if points is not None:
+        meta["points"] = points
+    return {"nbgrader": meta}
+
+
+def cell_for(item, index: int):
+    """The notebook cell for one item of an assignment."""
+    v4 = nbformat.v4
+    if isinstance(item, Markdown):
+        return v4.new_markdown_cell(textwrap.dedent(item.text).strip())
+    if isinstance(item, Code):
+        return v4.new_code_cell(textwrap.dedent(item.source).strip(),
+                                metadata=_meta(item.grade_id, locked=True))
+    if isinstance(item, Given):
+        source = "\n\n\n".join(textwrap.dedent(inspect.getsource(obj)).strip() for obj in item.objects)
+        return v4.new_code_cell(source, metadata=_meta(item.grade_id, locked=True))
+    if isinstance(item, Exercise):
+        return v4.new_code_cell(exercise_source(item.function),
+                                metadata=_meta(item.function.__name__, solution=True))
+    if isinstance(item, Test):
+        return v4.new_code_cell(test_source(item),
+                                metadata=_meta(item.grade_id, grade=True, locked=True, points=item.points))
+    raise TypeError(f"cell {index}: unknown item {item!r}")
+
+
+def build(assignment: Assignment):
+    """The nbgrader source notebook of ``assignment``."""
+    notebook = nbformat.v4.new_notebook()
+    notebook.metadata = {"kernelspec": KERNELSPEC,
+                         "language_info": {"name": "python", "version": "3.11"}}
+    notebook.cells = [cell_for(item, i) for i, item in enumerate(assignment.cells)]
+    for i, cell in enumerate(notebook.cells):
+        cell.id = f"cell-{i:02d}"  # stable ids: regenerating gives the same file
+    ids = [c.metadata["nbgrader"]["grade_id"] for c in notebook.cells if "nbgrader" in c.metadata]
+    duplicates = {i for i in ids if ids.count(i) > 1}
+    if duplicates:
+        raise ValueError(f"{assignment.name}: grade ids used twice: {sorted(duplicates)}")
+    nbformat.validate(notebook)
+    return notebook
+
+
+def path_of(assignment: Assignment, root: Path = NOTEBOOKS) -> Path:
+    return root / assignment.name / f"{assignment.name}.ipynb"
+
+
+def render(assignment: Assignment) -> str:
+    return nbformat.writes(build(assignment)) + "\n"
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--check", action="store_true", help="only report out-of-date notebooks")
+    args = parser.parse_args(argv)
+    stale = []
+    for assignment in all_assignments():
+        path, text = path_of(assignment), render(assignment)
+        if path.exists() and path.read_text(encoding="utf-8") == text:
+            continue
+        if args.check:
+            stale.append(path)
+        else:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(text, encoding="utf-8")
+            print(f"wrote {path.relative_to(REPO)}")
+    for path in stale:
+        print(f"out of date: {path.relative_to(REPO)} (run: python -m autograder.notebooks)")
+    return 1 if stale else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

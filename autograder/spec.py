@@ -1,0 +1,80 @@
+"""The building blocks of an assignment: what each cell of an exercise notebook holds.
+
+An assignment is a list of cells. Answers are never written here: an ``Exercise`` names a
+function of ``solutions`` and the generator copies its signature and docstring into the
+student's cell and its body into the nbgrader solution region. Expected values in tests are
+computed by the reference code when the notebook is generated (``expected``), so the notebook
+and ``solutions`` cannot drift apart silently: a test regenerates the notebooks and compares.
+"""
+from dataclasses import dataclass, field
+from typing import Callable
+
+
+@dataclass(frozen=True)
+class Markdown:
+    """Text for the student (MyST/Markdown, math in $...$)."""
+
+    text: str
+
+
+@dataclass(frozen=True)
+class Code:
+    """Given code written here (imports, a demonstration), locked in the notebook."""
+
+    source: str
+    grade_id: str
+
+
+@dataclass(frozen=True)
+class Given:
+    """Given code copied verbatim from ``solutions`` (helper classes, agents), locked."""
+
+    objects: tuple
+    grade_id: str
+
+
+@dataclass(frozen=True)
+class Exercise:
+    """A function the student writes; its reference is the ``solutions`` function itself.
+
+    Its grade_id in the notebook is the function's name.
+    """
+
+    function: Callable
+
+
+@dataclass(frozen=True)
+class Test:
+    """A graded, locked test cell.
+
+    ``visible`` runs for the student before submission and should say what it expects.
+    ``hidden`` is removed from the student's copy and runs only when grading. Both may use
+    ``$name`` placeholders, filled with Python literals of the values that ``expected()``
+    returns (computed by the reference solutions when the notebook is generated).
+    """
+
+    grade_id: str
+    points: float
+    visible: str
+    hidden: str = ""
+    expected: Callable[[], dict] | None = None
+
+
+@dataclass(frozen=True)
+class Assignment:
+    """One chapter's exercise notebook: ``notebooks/<name>/<name>.ipynb``."""
+
+    name: str
+    cells: list = field(default_factory=list)
+
+    @property
+    def tests(self) -> list:
+        return [cell for cell in self.cells if isinstance(cell, Test)]
+
+    @property
+    def exercises(self) -> list:
+        return [cell for cell in self.cells if isinstance(cell, Exercise)]
+
+    @property
+    def max_score(self) -> float:
+        return sum(test.points for test in self.tests)
