@@ -84,7 +84,7 @@ def ucb_action(estimates, counts, t, c, rng):
         int array of shape ``estimates.shape[:-1]``.
     """
     counts = np.asarray(counts, dtype=float)
-    with np.errstate(divide="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore"):  # N = 0 arms are replaced below
         bonus = c * np.sqrt(np.log(t) / counts)
     scores = np.where(counts == 0, np.inf, estimates + bonus)
     return greedy_action(scores, rng)
@@ -150,40 +150,45 @@ def gradient_bandit_update(preferences, action, reward, baseline, step_size):
 
 
 @dataclass
-class TestbedResult:
-    """Per-step averages over runs: both of shape (n_steps,)."""
-
-    __test__ = False  # not a pytest test class
+class BanditResult:
+    """Per-step averages over runs, each of shape (n_steps,)."""
 
     mean_reward: np.ndarray
     optimal_fraction: np.ndarray
+    mean_regret: np.ndarray
 
 
-def run_testbed(agent, n_steps, rng, k=10, q_mean=0.0):
-    """Run ``agent`` on ``agent.n_runs`` fresh k-armed testbeds for ``n_steps`` steps.
+def run_bandit(agent, bandits, n_steps, rng):
+    """Let ``agent`` play ``bandits`` (one problem per run) for ``n_steps`` steps.
 
     Args:
-        agent: has ``n_runs``, ``act(t, rng) -> actions`` (ints, shape (n_runs,)) and
+        agent: has ``act(t, rng) -> actions`` (ints, shape (n_runs,)) and
             ``learn(actions, rewards)``; ``t`` counts from 1.
+        bandits: a batch of problems with ``n_runs``, ``pull(actions) -> rewards``,
+            ``optimal_action`` (shape (n_runs,)) and ``regret(actions) -> Delta`` (shape (n_runs,)).
         n_steps: steps per run.
-        rng: numpy Generator for the testbeds, their rewards and the agent.
-        k: arms per testbed.
-        q_mean: mean of the true action values.
+        rng: numpy Generator handed to the agent.
 
     Returns:
-        TestbedResult: the reward and the fraction of runs taking an optimal action at each
-        step, averaged over runs.
+        BanditResult: at each step, the reward, the fraction of runs that took an optimal
+        action, and the regret Delta_{A_t}, each averaged over runs.
     """
-    bandits = GaussianBandits(agent.n_runs, k, rng, q_mean)
     mean_reward = np.zeros(n_steps)
     optimal_fraction = np.zeros(n_steps)
+    mean_regret = np.zeros(n_steps)
     for t in range(1, n_steps + 1):
         actions = agent.act(t, rng)
         rewards = bandits.pull(actions)
         agent.learn(actions, rewards)
         mean_reward[t - 1] = rewards.mean()
         optimal_fraction[t - 1] = np.mean(actions == bandits.optimal_action)
-    return TestbedResult(mean_reward, optimal_fraction)
+        mean_regret[t - 1] = bandits.regret(actions).mean()
+    return BanditResult(mean_reward, optimal_fraction, mean_regret)
+
+
+def run_testbed(agent, n_steps, rng, k=10, q_mean=0.0):
+    """``run_bandit`` on ``agent.n_runs`` fresh k-armed Gaussian testbeds (q* ~ N(q_mean, 1))."""
+    return run_bandit(agent, GaussianBandits(agent.n_runs, k, rng, q_mean), n_steps, rng)
 
 
 # --- Agents: given code in the notebook, batched over runs ----------------------------------
@@ -226,11 +231,26 @@ class UCBAgent(SampleAverageAgent):
         return ucb_action(self.estimates, self.counts, t, self.c, rng)
 
 
+class ThompsonAgent:
+    """Thompson sampling on a Bernoulli bandit with a Beta(1, 1) prior on every arm."""
+
+    def __init__(self, n_runs, k):
+        self.n_runs = n_runs
+        self.alpha = np.ones((n_runs, k))
+        self.beta = np.ones((n_runs, k))
+
+    def act(self, t, rng):
+        return thompson_action(self.alpha, self.beta, rng)
+
+    def learn(self, actions, rewards):
+        self.alpha, self.beta = beta_update(self.alpha, self.beta, actions, rewards)
+
+
 class GradientBanditAgent:
     """Softmax over preferences H (initially 0), updated by gradient ascent.
 
-    With ``use_baseline`` the baseline is the average of all rewards so far, this one
-    included (so the first step already has R_1 - baseline = 0); without it, 0.
+    With ``use_baseline`` the baseline at step t is the average of the rewards before t, and
+    R_1 at t = 1 (Sutton & Barto section 2.8); without it, 0.
     """
 
     def __init__(self, n_runs, k, step_size, use_baseline):
@@ -248,8 +268,13 @@ class GradientBanditAgent:
         return np.minimum((u > pi.cumsum(axis=1)).sum(axis=1), pi.shape[1] - 1)
 
     def learn(self, actions, rewards):
-        self.steps += 1
-        self.average_reward = incremental_mean(self.average_reward, self.steps, rewards)
-        baseline = self.average_reward if self.use_baseline else 0.0
+        if not self.use_baseline:
+            baseline = 0.0
+        elif self.steps == 0:
+            baseline = rewards
+        else:
+            baseline = self.average_reward
         self.preferences = gradient_bandit_update(
             self.preferences, actions, rewards, baseline, self.step_size)
+        self.steps += 1
+        self.average_reward = incremental_mean(self.average_reward, self.steps, rewards)

@@ -5,10 +5,10 @@
 """
 from gymnasium.envs.registration import register
 
-from rlcourse.envs.bandits import BanditEnv, GaussianBandits
+from rlcourse.envs.bandits import BanditEnv, BernoulliBandits, GaussianBandits
 from rlcourse.envs.random_walk import RandomWalkEnv
 
-__all__ = ["BanditEnv", "GaussianBandits", "RandomWalkEnv"]
+__all__ = ["BanditEnv", "BernoulliBandits", "GaussianBandits", "RandomWalkEnv"]
 
 register(id="rlcourse/Bandit-v0", entry_point="rlcourse.envs.bandits:BanditEnv",
          max_episode_steps=1000)

@@ -1,18 +1,52 @@
-"""The k-armed Gaussian testbed of Sutton & Barto section 2.3.
+"""Bandit problems: the k-armed Gaussian testbed of Sutton & Barto section 2.3 and the
+Bernoulli bandit of the regret experiments.
 
-``GaussianBandits`` holds many independent bandit problems at once (one per run), so an
-experiment over 2000 runs is a handful of array operations per step. ``BanditEnv`` is one
-such problem behind the gymnasium API.
+The batch classes hold many independent runs at once (one row per run), so an experiment over
+2000 runs is a handful of array operations per step. ``BanditEnv`` is one Gaussian problem
+behind the gymnasium API.
 """
 import gymnasium as gym
 import numpy as np
 
 
-class GaussianBandits:
-    """``n_runs`` independent k-armed bandits with Gaussian rewards.
+class BanditBatch:
+    """``n_runs`` independent k-armed bandits whose expected rewards are ``values[run, a]``."""
 
-    Each run draws its true action values ``q_star[run, a] ~ Normal(q_mean, 1)``; pulling arm
-    ``a`` pays ``Normal(q_star[run, a], 1)``.
+    def __init__(self, values: np.ndarray, rng: np.random.Generator):
+        self.values = values
+        self.rng = rng
+        self.optimal_action = values.argmax(axis=1)
+        self._best_value = values.max(axis=1)
+
+    @property
+    def n_runs(self) -> int:
+        return self.values.shape[0]
+
+    @property
+    def k(self) -> int:
+        return self.values.shape[1]
+
+    def _check(self, actions) -> np.ndarray:
+        actions = np.asarray(actions)
+        if actions.shape != (self.n_runs,) or not np.issubdtype(actions.dtype, np.integer):
+            raise ValueError(f"expected {self.n_runs} integer actions, one per run; "
+                             f"got shape {actions.shape}, dtype {actions.dtype}")
+        if actions.min() < 0 or actions.max() >= self.k:
+            raise ValueError(f"actions must lie in 0..{self.k - 1}, got {actions.min()}..{actions.max()}")
+        return actions
+
+    def expected_reward(self, actions) -> np.ndarray:
+        """q(A) of each run's action, shape (n_runs,)."""
+        actions = self._check(actions)
+        return np.take_along_axis(self.values, actions[:, None], axis=1)[:, 0]
+
+    def regret(self, actions) -> np.ndarray:
+        """Delta_A = v* - q(A) of each run's action, shape (n_runs,)."""
+        return self._best_value - self.expected_reward(actions)
+
+
+class GaussianBandits(BanditBatch):
+    """The testbed: ``q_star[run, a] ~ Normal(q_mean, 1)``; arm ``a`` pays ``Normal(q_star[run, a], 1)``.
 
     Args:
         n_runs: number of independent problems (rows).
@@ -24,28 +58,37 @@ class GaussianBandits:
     def __init__(self, n_runs: int, k: int, rng: np.random.Generator, q_mean: float = 0.0):
         if n_runs < 1 or k < 1:
             raise ValueError(f"need n_runs >= 1 and k >= 1, got n_runs={n_runs}, k={k}")
-        self.rng = rng
-        self.q_star = rng.normal(q_mean, 1.0, size=(n_runs, k))
-        self.optimal_action = self.q_star.argmax(axis=1)
+        super().__init__(rng.normal(q_mean, 1.0, size=(n_runs, k)), rng)
 
     @property
-    def n_runs(self) -> int:
-        return self.q_star.shape[0]
-
-    @property
-    def k(self) -> int:
-        return self.q_star.shape[1]
+    def q_star(self) -> np.ndarray:
+        return self.values
 
     def pull(self, actions) -> np.ndarray:
         """Rewards, shape (n_runs,), for one arm per run (``actions``: ints, shape (n_runs,))."""
-        actions = np.asarray(actions)
-        if actions.shape != (self.n_runs,) or not np.issubdtype(actions.dtype, np.integer):
-            raise ValueError(f"pull expects {self.n_runs} integer actions, one per run; "
-                             f"got shape {actions.shape}, dtype {actions.dtype}")
-        if actions.min() < 0 or actions.max() >= self.k:
-            raise ValueError(f"actions must lie in 0..{self.k - 1}, got {actions.min()}..{actions.max()}")
-        means = np.take_along_axis(self.q_star, actions[:, None], axis=1)[:, 0]
-        return means + self.rng.standard_normal(self.n_runs)
+        return self.expected_reward(actions) + self.rng.standard_normal(self.n_runs)
+
+
+class BernoulliBandits(BanditBatch):
+    """``n_runs`` copies of one Bernoulli bandit: arm ``a`` pays 1 with probability ``probs[a]``.
+
+    Args:
+        n_runs: number of independent runs (rows).
+        probs: success probability of each arm, shape (k,).
+        rng: the generator that draws every reward.
+    """
+
+    def __init__(self, n_runs: int, probs, rng: np.random.Generator):
+        probs = np.asarray(probs, dtype=float)
+        if probs.ndim != 1 or np.any((probs < 0) | (probs > 1)) or n_runs < 1:
+            raise ValueError(f"need n_runs >= 1 and a 1-d array of probabilities, got {n_runs}, {probs}")
+        super().__init__(np.tile(probs, (n_runs, 1)), rng)
+        self.probs = probs
+
+    def pull(self, actions) -> np.ndarray:
+        """Rewards 0.0 or 1.0, shape (n_runs,), for one arm per run."""
+        p = self.expected_reward(actions)
+        return (self.rng.random(self.n_runs) < p).astype(float)
 
 
 class BanditEnv(gym.Env):
@@ -76,5 +119,7 @@ class BanditEnv(gym.Env):
         return 0, {"optimal_action": int(self._bandits.optimal_action[0])}
 
     def step(self, action):
+        if not self.action_space.contains(action):
+            raise ValueError(f"action must be an arm 0..{self.k - 1}, got {action!r}")
         reward = float(self._bandits.pull(np.array([action]))[0])
         return 0, reward, False, False, {}
