@@ -71,12 +71,24 @@ def exercise_source(function) -> str:
     return "\n".join(head + [f"{indent}### BEGIN SOLUTION"] + body + [f"{indent}### END SOLUTION"])
 
 
+def _check_last_statement(test: Test, source: str) -> None:
+    """nbgrader reads a number that a test cell displays as partial credit: allow none."""
+    last = ast.parse(source).body[-1]
+    is_check = (isinstance(last, ast.Expr) and isinstance(last.value, ast.Call)
+                and getattr(last.value.func, "id", "").startswith("check_"))
+    if isinstance(last, ast.Expr) and not is_check:
+        raise ValueError(f"test {test.grade_id}: its last statement displays a value, which "
+                         "nbgrader would take as partial credit")
+
+
 def test_source(test: Test) -> str:
     values = {k: literal(v) for k, v in (test.expected() if test.expected else {}).items()}
     visible = Template(textwrap.dedent(test.visible).strip()).substitute(values)
+    _check_last_statement(test, visible)
     if not test.hidden:
         return visible
     hidden = Template(textwrap.dedent(test.hidden).strip()).substitute(values)
+    _check_last_statement(test, hidden)
     return f"{visible}\n\n### BEGIN HIDDEN TESTS\n{hidden}\n### END HIDDEN TESTS"
 
 

@@ -61,12 +61,11 @@ def check_equal(got, expected, what: str) -> None:
         raise CheckFailed(f"{what}: expected {_show(expected)}, got {_show(got)}")
 
 
-def check_in(got, allowed, what: str) -> int:
-    """Fail unless ``got`` is one integer from ``allowed``; return it."""
+def check_in(got, allowed, what: str) -> None:
+    """Fail unless ``got`` is one integer from ``allowed``."""
     value = int(as_array(got, what, shape=(), dtype=int))
     if value not in set(int(a) for a in allowed):
         raise CheckFailed(f"{what}: expected one of {sorted(set(int(a) for a in allowed))}, got {value}")
-    return value
 
 
 def check_fraction(count: int, n: int, p: float, what: str, z: float = 5.0) -> None:

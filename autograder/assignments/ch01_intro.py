@@ -28,7 +28,7 @@ def _mc_discounted():
     _, standard_error = intro.mc_value_estimate(env, intro.uniform_random_policy(2), 0.9, n_long,
                                                 np.random.default_rng(2), seed=2)
     spread = float(standard_error * np.sqrt(n_long))
-    return {"true_value": true_value, "spread": spread, "tolerance": 5 * spread / np.sqrt(2000)}
+    return {"true_value": true_value, "tolerance": 5 * spread / np.sqrt(2000)}
 
 
 ASSIGNMENT = Assignment("ch01_intro", [
@@ -112,8 +112,8 @@ ASSIGNMENT = Assignment("ch01_intro", [
     """),
     Exercise(intro.discounted_returns),
     Test("discounted_returns_small", 1, visible="""
-        # G_2 = 3, G_1 = 2 + 0.5 * 3 = 3.5, G_0 = 1 + 0.5 * 3.5 = 2.75
-        check_close(discounted_returns([1.0, 2.0, 3.0], 0.5), [2.75, 3.5, 3.0],
+        # G_2 = 3, G_1 = 2 + 0.5 * 3 = 3.5, G_0 = 1 + 0.5 * 3.5 = 2.75 (integer rewards, float returns)
+        check_close(discounted_returns([1, 2, 3], 0.5), [2.75, 3.5, 3.0],
                     "discounted_returns([1, 2, 3], gamma=0.5)")
         check_close(discounted_returns([1.0, 2.0, 3.0], 0.0), [1.0, 2.0, 3.0],
                     "discounted_returns([1, 2, 3], gamma=0)")
@@ -139,26 +139,31 @@ ASSIGNMENT = Assignment("ch01_intro", [
     """),
     Given((intro.uniform_random_policy,), "given_policy"),
     Exercise(intro.mc_value_estimate),
-    Test("mc_value_undiscounted", 1, visible="""
+    Test("mc_value_estimates", 3, visible="""
         # Under the random policy the random walk's start state has value 1/2 (Sutton & Barto
         # Example 6.2). 2000 episodes give a standard error of sqrt(0.25 / 2000) = 0.011; we
-        # allow 5 of them.
+        # allow 5 of them. With gamma = 0.9 the value drops below 1/2: returns are discounted.
         env = gym.make("rlcourse/RandomWalk-v0")
-        estimate, standard_error = mc_value_estimate(env, uniform_random_policy(2), 1.0, 2000,
-                                                     np.random.default_rng(0), seed=0)
+        estimate, _ = mc_value_estimate(env, uniform_random_policy(2), 1.0, 2000,
+                                        np.random.default_rng(0), seed=0)
         check_between(estimate, 0.5 - 0.056, 0.5 + 0.056, "MC estimate of v(C), gamma=1, 2000 episodes")
-        check_between(standard_error, 0.009, 0.013, "its standard error")
-    """),
-    Test("mc_value_discounted", 2, visible="""
-        # With gamma = 0.9 the value of the start state drops below 1/2: returns are discounted.
-        env = gym.make("rlcourse/RandomWalk-v0")
-        estimate, standard_error = mc_value_estimate(env, uniform_random_policy(2), 0.9, 2000,
-                                                     np.random.default_rng(1), seed=1)
-        check_between(estimate, 0.0, 0.45, "MC estimate of v(C), gamma=0.9")
+        discounted, _ = mc_value_estimate(env, uniform_random_policy(2), 0.9, 2000,
+                                          np.random.default_rng(1), seed=1)
+        check_between(discounted, 0.0, 0.45, "MC estimate of v(C), gamma=0.9")
     """, hidden="""
-        check_between(estimate, $true_value - $tolerance, $true_value + $tolerance,
+        check_between(discounted, $true_value - $tolerance, $true_value + $tolerance,
                       "MC estimate of v(C), gamma=0.9, 2000 episodes (exact value $true_value)")
-        check_between(standard_error, 0.8 * $spread / np.sqrt(2000), 1.2 * $spread / np.sqrt(2000),
-                      "standard error of the MC estimate, gamma=0.9")
     """, expected=_mc_discounted),
+    Test("mc_standard_error", 1, visible="""
+        # With gamma = 1 every return is 0 or 1, half of each: standard deviation 1/2, so the
+        # standard error of 2000 episodes is 0.5 / sqrt(2000) = 0.0112.
+        env = gym.make("rlcourse/RandomWalk-v0")
+        _, standard_error = mc_value_estimate(env, uniform_random_policy(2), 1.0, 2000,
+                                              np.random.default_rng(2), seed=2)
+        check_between(standard_error, 0.009, 0.013, "standard error of the MC estimate, 2000 episodes")
+    """, hidden="""
+        _, standard_error = mc_value_estimate(env, uniform_random_policy(2), 1.0, 500,
+                                              np.random.default_rng(3), seed=3)
+        check_between(standard_error, 0.018, 0.027, "standard error of the MC estimate, 500 episodes")
+    """),
 ])

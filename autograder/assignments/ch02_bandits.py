@@ -1,0 +1,302 @@
+"""Chapter 2 exercises: estimates, action selection, Bayesian and gradient bandits, the runner."""
+import numpy as np
+
+from autograder.spec import Assignment, Code, Exercise, Given, Markdown, Test
+from rlcourse.envs import GaussianBandits
+from solutions import bandits as ref
+
+
+def _incremental_cases():
+    rewards = np.random.default_rng(3).normal(size=20).round(2)
+    return {"rewards": rewards, "mean": float(rewards.mean())}
+
+
+def _ucb_cases():
+    rng = np.random.default_rng(4)
+    estimates = rng.normal(size=(200, 5))
+    counts = rng.integers(1, 60, size=(200, 5))
+    t = int(counts.sum(axis=1).max()) + 1
+    return {"estimates": estimates, "counts": counts, "t": t,
+            "actions": ref.ucb_action(estimates, counts, t, 1.5, rng)}
+
+
+def _beta_cases():
+    rng = np.random.default_rng(5)
+    alpha, beta = rng.integers(1, 5, size=(2, 6, 3)).astype(float)
+    actions, rewards = rng.integers(3, size=6), rng.integers(2, size=6)
+    new_alpha, new_beta = ref.beta_update(alpha, beta, actions, rewards)
+    return {"alpha": alpha, "beta": beta, "actions": actions, "rewards": rewards,
+            "new_alpha": new_alpha, "new_beta": new_beta}
+
+
+def _thompson_probability():
+    """P(arm 0 is best) for Beta(3, 2) against Beta(2, 3), by integrating on a fine grid."""
+    x = np.linspace(0.0, 1.0, 200_001)
+    density_0 = 12 * x**2 * (1 - x)   # Beta(3, 2)
+    density_1 = 12 * x * (1 - x)**2   # Beta(2, 3)
+    cdf_1 = np.concatenate([[0.0], np.cumsum((density_1[1:] + density_1[:-1]) / 2 * np.diff(x))])
+    return {"p_arm0": float(np.trapezoid(density_0 * cdf_1, x))}
+
+
+def _gradient_cases():
+    rng = np.random.default_rng(6)
+    preferences = rng.normal(size=(8, 4))
+    actions, rewards = rng.integers(4, size=8), rng.normal(1.0, 1.0, size=8)
+    baseline = rng.normal(1.0, 0.3, size=8)
+    return {"preferences": preferences, "actions": actions, "rewards": rewards, "baseline": baseline,
+            "updated": ref.gradient_bandit_update(preferences, actions, rewards, baseline, 0.25),
+            "pi": ref.softmax(preferences)}
+
+
+TESTBED_RUNS, TESTBED_SEEDS = 2000, 8
+
+
+def _testbed_statistics():
+    """Mean and spread over seeds of the last-100-step averages of eps = 0.1 on the testbed."""
+    rewards, optimal = [], []
+    for seed in range(TESTBED_SEEDS):
+        rng = np.random.default_rng(100 + seed)
+        result = ref.run_bandit(ref.EpsilonGreedyAgent(TESTBED_RUNS, 10, 0.1),
+                                GaussianBandits(TESTBED_RUNS, 10, rng), 1000, rng)
+        rewards.append(result.mean_reward[-100:].mean())
+        optimal.append(result.optimal_fraction[-100:].mean())
+    # Five seed-to-seed standard deviations, and never tighter than 0.02, around the mean.
+    return {"reward": float(np.mean(rewards)), "reward_tol": float(max(5 * np.std(rewards, ddof=1), 0.02)),
+            "optimal": float(np.mean(optimal)), "optimal_tol": float(max(5 * np.std(optimal, ddof=1), 0.02))}
+
+
+ASSIGNMENT = Assignment("ch02_bandits", [
+    Markdown("""
+        # Chapter 2 exercises: multi-armed bandits
+
+        Fill in every cell that says `# YOUR CODE HERE` (delete the `raise NotImplementedError()`
+        line) and run the test cell below it: a passing test prints nothing, a failing one says
+        what it tried, what it expected and what it got. When grading, hidden tests check the
+        same ideas on other inputs.
+
+        Every function works on one bandit, with values of shape `(k,)`, **and** on a batch of
+        independent runs at once, shape `(n_runs, k)`: the last axis is always the arms. Numpy
+        operations along `axis=-1` give you both for free. Draw random numbers only from the
+        `rng` you are given.
+    """),
+    Code("""
+        from dataclasses import dataclass
+
+        import numpy as np
+
+        from rlcourse.envs import BernoulliBandits, GaussianBandits
+        from rlcourse.checks import check_between, check_close, check_equal, check_fraction, check_in
+    """, "setup"),
+    Markdown("""
+        ## 1. Incremental sample averages
+
+        After $n$ rewards, $Q_{n+1} = \\frac{1}{n}\\sum_{i=1}^{n} R_i = Q_n + \\frac{1}{n}(R_n - Q_n)$:
+        the new estimate moves a fraction $1/n$ of the way towards the new reward.
+    """),
+    Exercise(ref.incremental_mean),
+    Test("incremental_mean_values", 1, visible="""
+        check_close(incremental_mean(2.0, 3, 5.0), 3.0, "incremental_mean(estimate=2.0, count=3, reward=5.0)")
+        check_close(incremental_mean(0.0, 1, -1.5), -1.5, "incremental_mean(0.0, count=1, reward=-1.5)")
+        check_close(incremental_mean(np.array([1.0, 2.0]), np.array([2, 4]), np.array([3.0, 2.0])),
+                    [2.0, 2.0], "incremental_mean on arrays")
+    """, hidden="""
+        estimate = 0.0
+        for n, reward in enumerate($rewards, start=1):
+            estimate = incremental_mean(estimate, n, reward)
+        check_close(estimate, $mean, "incremental means of 20 rewards, folded one by one")
+    """, expected=_incremental_cases),
+    Markdown("""
+        ## 2. Greedy action selection with random tie-breaking
+
+        $A_t = \\arg\\max_a Q_t(a)$. When several arms share the highest value, pick each of them
+        with equal probability: always taking the first one (what `np.argmax` does) biases the
+        agent, most visibly at the start when every estimate is 0.
+    """),
+    Exercise(ref.greedy_action),
+    Test("greedy_action_ties", 3, visible="""
+        rng = np.random.default_rng(0)
+        check_equal(greedy_action(np.array([1.0, 5.0, 3.0]), rng), 1, "greedy_action([1, 5, 3])")
+        check_equal(greedy_action(np.array([[1.0, 5.0, 3.0], [7.0, 0.0, -1.0]]), rng), [1, 0],
+                    "greedy_action on a batch of two bandits")
+        # Arms 1, 2 and 4 tie for the highest value: each should be picked a third of the time.
+        values = np.array([2.0, 5.0, 5.0, 1.0, 5.0])
+        picks = np.array([int(greedy_action(values, rng)) for _ in range(3000)])
+        for arm in (1, 2, 4):
+            check_fraction(np.sum(picks == arm), len(picks), 1 / 3,
+                           f"share of greedy_action({values.tolist()}) picking arm {arm}")
+        check_equal(np.sum((picks == 0) | (picks == 3)), 0, "picks of arms without the highest value")
+    """, hidden="""
+        batch = greedy_action(np.zeros((4000, 2)), rng)
+        check_fraction(np.sum(np.asarray(batch) == 1), 4000, 0.5, "share of arm 1 among two tied arms, batched")
+    """),
+    Markdown("""
+        ## 3. $\\epsilon$-greedy
+
+        With probability $\\epsilon$ choose an arm uniformly at random (the greedy arm included),
+        otherwise a greedy arm. The greedy arm is then chosen with probability
+        $1 - \\epsilon + \\epsilon/|\\mathcal{A}|$ and every other arm with $\\epsilon/|\\mathcal{A}|$.
+        `epsilon` may be a number or an array with one value per run.
+    """),
+    Exercise(ref.epsilon_greedy),
+    Test("epsilon_greedy_probabilities", 2, visible="""
+        # k = 4 and epsilon = 0.2: the greedy arm 1 with probability 0.85, the others 0.05 each.
+        rng = np.random.default_rng(2)
+        values = np.array([0.0, 1.0, 0.0, -1.0])
+        picks = np.array([int(epsilon_greedy(values, 0.2, rng)) for _ in range(20000)])
+        check_fraction(np.sum(picks == 1), len(picks), 0.85, "share of the greedy arm, epsilon=0.2, k=4")
+        for arm in (0, 2, 3):
+            check_fraction(np.sum(picks == arm), len(picks), 0.05, f"share of arm {arm}, epsilon=0.2, k=4")
+    """),
+    Test("epsilon_greedy_batch", 1, visible="""
+        # On a batch, every run tosses its own coin: with epsilon = 0.5 some runs explore and
+        # some do not in the same call.
+        rng = np.random.default_rng(3)
+        values = np.array([[0.0, 2.0, 1.0]] * 3000)
+        check_equal(epsilon_greedy(values, 0.0, rng), np.ones(3000, dtype=int),
+                    "epsilon_greedy with epsilon=0 on 3000 runs (always the greedy arm 1)")
+        greedy_share = np.mean(np.asarray(epsilon_greedy(values, 0.5, rng)) == 1)
+        check_between(greedy_share, 0.4, 0.9, "share of 3000 runs taking the greedy arm in one call, epsilon=0.5")
+    """, hidden="""
+        per_run = np.asarray(epsilon_greedy(values, np.repeat([0.0, 1.0], 1500), rng))
+        check_equal(per_run[:1500], np.ones(1500, dtype=int), "runs given epsilon=0 in a per-run epsilon array")
+        check_between(np.mean(per_run[1500:] == 0), 0.2, 0.8, "share of arm 0 in runs given epsilon=1")
+    """),
+    Markdown("""
+        ## 4. Upper confidence bounds
+
+        $A_t = \\arg\\max_a \\left[Q_t(a) + c\\sqrt{\\ln t / N_t(a)}\\right]$, where an arm never
+        tried ($N_t(a) = 0$) counts as maximising (its bound is infinite). Break ties at random
+        (use your `greedy_action`). Avoid numpy warnings from dividing by zero: they go to stderr.
+    """),
+    Exercise(ref.ucb_action),
+    Test("ucb_untried_first", 1, visible="""
+        rng = np.random.default_rng(4)
+        for _ in range(50):
+            pick = ucb_action(np.array([5.0, 0.0, 9.0, 0.0]), np.array([3, 0, 2, 0]), 6, 2.0, rng)
+            check_in(pick, [1, 3], "ucb_action(Q=[5, 0, 9, 0], N=[3, 0, 2, 0], t=6, c=2): an untried arm")
+        check_in(ucb_action(np.zeros(3), np.zeros(3), 1, 2.0, rng), [0, 1, 2], "ucb_action at t=1, nothing tried")
+    """),
+    Test("ucb_bonus", 2, visible="""
+        # Scores: 1 + 2 sqrt(ln 55 / 10) = 2.27, 1.5 + 2 sqrt(ln 55 / 40) = 2.13, 1.2 + 2 sqrt(ln 55 / 5) = 2.99
+        rng = np.random.default_rng(5)
+        check_equal(ucb_action(np.array([1.0, 1.5, 1.2]), np.array([10, 40, 5]), 55, 2.0, rng), 2,
+                    "ucb_action(Q=[1, 1.5, 1.2], N=[10, 40, 5], t=55, c=2)")
+        check_equal(ucb_action(np.array([1.0, 1.5, 1.2]), np.array([10, 40, 5]), 55, 0.1, rng), 1,
+                    "ucb_action(Q=[1, 1.5, 1.2], N=[10, 40, 5], t=55, c=0.1)")
+    """, hidden="""
+        check_equal(ucb_action($estimates, $counts, $t, 1.5, rng), $actions,
+                    "ucb_action on a batch of 200 random bandits, c=1.5")
+    """, expected=_ucb_cases),
+    Markdown("""
+        ## 5. Bayesian bandits and Thompson sampling
+
+        With a $\\mathrm{Beta}(\\alpha, \\beta)$ belief about a Bernoulli arm, a reward of 1 adds one
+        to that arm's $\\alpha$, a reward of 0 one to its $\\beta$. Return new arrays; leave the
+        inputs unchanged.
+    """),
+    Exercise(ref.beta_update),
+    Test("beta_update_counts", 1, visible="""
+        # The slides' example: prior Beta(1, 1), then rewards 1, 1, 0, 0 from arm 0.
+        alpha, beta = np.ones(2), np.ones(2)
+        for reward in (1, 1, 0, 0):
+            alpha, beta = beta_update(alpha, beta, 0, reward)
+        check_close(alpha, [3.0, 1.0], "alpha after rewards 1, 1, 0, 0 from arm 0")
+        check_close(beta, [3.0, 1.0], "beta after rewards 1, 1, 0, 0 from arm 0")
+        prior = np.ones(2)
+        beta_update(prior, prior.copy(), 1, 1)
+        check_close(prior, [1.0, 1.0], "the alpha passed in (it must not be changed in place)")
+    """, hidden="""
+        new_alpha, new_beta = beta_update($alpha, $beta, $actions, $rewards)
+        check_close(new_alpha, $new_alpha, "alpha after one update of 6 runs at once")
+        check_close(new_beta, $new_beta, "beta after one update of 6 runs at once")
+    """, expected=_beta_cases),
+    Markdown("""
+        Thompson sampling draws one sample $\\tilde q(a) \\sim \\mathrm{Beta}(\\alpha_a, \\beta_a)$ per
+        arm and plays the best sample: each arm is chosen with the probability that it is the
+        best one under the current belief (probability matching).
+    """),
+    Exercise(ref.thompson_action),
+    Test("thompson_probability_matching", 2, visible="""
+        # Arm 0 ~ Beta(3, 2) (mean 0.6), arm 1 ~ Beta(2, 3) (mean 0.4): a sample of arm 0 beats
+        # one of arm 1 with probability $p_arm0, so arm 0 is chosen that often, not always.
+        rng = np.random.default_rng(6)
+        picks = np.array([int(thompson_action(np.array([3.0, 2.0]), np.array([2.0, 3.0]), rng))
+                          for _ in range(4000)])
+        check_fraction(np.sum(picks == 0), 4000, $p_arm0, "share of arm 0 under Thompson sampling")
+    """, expected=_thompson_probability),
+    Markdown("""
+        ## 6. The gradient bandit
+
+        Preferences $H_t(a)$ define the policy $\\pi_t(a) = e^{H_t(a)} / \\sum_b e^{H_t(b)}$. First a
+        softmax that does not overflow for large preferences (subtract the maximum first), then
+        the update $H_{t+1}(a) = H_t(a) + \\alpha (R_t - \\bar R_t)(\\mathbb{1}\\{a = A_t\\} - \\pi_t(a))$
+        for every arm $a$, where $\\bar R_t$ is the baseline.
+    """),
+    Exercise(ref.softmax),
+    Test("softmax_values", 1, visible="""
+        check_close(softmax(np.log([1.0, 2.0, 3.0])), [1 / 6, 2 / 6, 3 / 6], "softmax(log [1, 2, 3])")
+        check_close(softmax(np.array([1000.0, 1000.0])), [0.5, 0.5], "softmax([1000, 1000]) (no overflow)")
+        check_close(softmax(np.zeros((2, 4))), np.full((2, 4), 0.25), "softmax of a batch of zeros")
+    """, hidden="""
+        check_close(softmax($preferences), $pi, "softmax of a batch of 8 random preference vectors")
+    """, expected=_gradient_cases),
+    Exercise(ref.gradient_bandit_update),
+    Test("gradient_update_values", 2, visible="""
+        # pi = 1/3 each; R - baseline = 1.5: the chosen arm gains 0.1 * 1.5 * 2/3, the others lose 0.1 * 1.5 / 3.
+        check_close(gradient_bandit_update(np.zeros(3), 1, 2.0, 0.5, 0.1), [-0.05, 0.1, -0.05],
+                    "gradient_bandit_update(H=0, A=1, R=2, baseline=0.5, alpha=0.1)")
+    """, hidden="""
+        check_close(gradient_bandit_update($preferences, $actions, $rewards, $baseline, 0.25), $updated,
+                    "gradient_bandit_update on a batch of 8 runs")
+    """, expected=_gradient_cases),
+    Markdown("""
+        ## 7. The bandit runner
+
+        The agents below are given. Each holds `n_runs` independent runs, so one call of `act`
+        chooses an arm for every run and one call of `learn` updates them all. A batch of
+        bandit problems (`GaussianBandits`, `BernoulliBandits`) has `pull(actions) -> rewards`,
+        `optimal_action` and `regret(actions)`.
+    """),
+    Given((ref.SampleAverageAgent, ref.EpsilonGreedyAgent, ref.UCBAgent, ref.ThompsonAgent,
+           ref.GradientBanditAgent), "given_agents"),
+    Markdown("""
+        Write `run_bandit`: for $t = 1, \\dots, n$, ask the agent for actions, pull them, let the
+        agent learn from the rewards, and record the averages over runs.
+    """),
+    Given((ref.BanditResult,), "given_result"),
+    Exercise(ref.run_bandit),
+    Test("run_bandit_bookkeeping", 2, visible="""
+        class ScriptedAgent:
+            # Always plays `arm`; remembers what it was told.
+            def __init__(self, n_runs, arm):
+                self.n_runs, self.arm, self.times, self.rewards = n_runs, arm, [], []
+            def act(self, t, rng):
+                self.times.append(t)
+                return np.full(self.n_runs, self.arm)
+            def learn(self, actions, rewards):
+                self.rewards.append(np.asarray(rewards).tolist())
+
+        rng = np.random.default_rng(7)
+        for arm, reward, regret in ((0, 1.0, 0.0), (1, 0.0, 1.0)):
+            agent = ScriptedAgent(3, arm)
+            result = run_bandit(agent, BernoulliBandits(3, [1.0, 0.0], rng), 5, rng)
+            check_close(result.mean_reward, np.full(5, reward), f"mean_reward when always playing arm {arm}")
+            check_close(result.optimal_fraction, np.full(5, 1.0 - arm), f"optimal_fraction, always arm {arm}")
+            check_close(result.mean_regret, np.full(5, regret), f"mean_regret, always arm {arm}")
+            check_equal(agent.times, [1, 2, 3, 4, 5], "the t passed to agent.act")
+            check_close(agent.rewards, np.full((5, 3), reward), "the rewards passed to agent.learn")
+    """),
+    Test("run_bandit_testbed", 2, visible="""
+        # Fig 2.2 of Sutton & Barto: over the last 100 of 1000 steps, epsilon = 0.1 averages about
+        # 1.35 reward and takes the optimal action about 80% of the time.
+        rng = np.random.default_rng(8)
+        result = run_bandit(EpsilonGreedyAgent($runs, 10, 0.1), GaussianBandits($runs, 10, rng), 1000, rng)
+        check_between(result.mean_reward[-100:].mean(), 1.2, 1.55, "average reward, last 100 steps, epsilon=0.1")
+        check_between(result.optimal_fraction[-100:].mean(), 0.7, 0.9, "optimal-action share, last 100 steps")
+    """, hidden="""
+        check_between(result.mean_reward[-100:].mean(), $reward - $reward_tol, $reward + $reward_tol,
+                      "average reward over the last 100 steps against the reference runner")
+        check_between(result.optimal_fraction[-100:].mean(), $optimal - $optimal_tol, $optimal + $optimal_tol,
+                      "optimal-action share over the last 100 steps against the reference runner")
+    """, expected=lambda: {"runs": TESTBED_RUNS, **_testbed_statistics()}),
+])

@@ -1,0 +1,127 @@
+"""The real nbgrader pipeline, end to end, on every assignment.
+
+For each assignment one course is set up with the instructor command, the student version is
+released, and a class of made-up submissions is graded through nbgrader: the reference
+answers, the blank release, one submission per planted bug and one per alternative correct
+implementation. The tests then read the gradebook.
+"""
+import csv
+import json
+
+import nbformat
+import pytest
+
+from autograder import cli
+from autograder.course import Course
+from autograder.notebooks import all_assignments, path_of
+from tests.grading import planted, solution_cells, submission
+
+ASSIGNMENTS = all_assignments()
+BY_NAME = {a.name: a for a in ASSIGNMENTS}
+BUG_CASES = [(a.name, bug) for a in ASSIGNMENTS for bug in planted(a)[0]]
+ALTERNATIVE_CASES = [(a.name, alt) for a in ASSIGNMENTS for alt in planted(a)[1]]
+
+
+class GradedClass:
+    """One assignment's course directory, with every made-up submission graded."""
+
+    def __init__(self, assignment, root):
+        self.assignment = assignment
+        bugs, alternatives = planted(assignment)
+        assert cli.main(["setup", str(root / "course")]) == 0
+        assert cli.main(["release", str(root / "course"), assignment.name]) == 0
+        self.course = Course(root / "course")
+        self.release_dir = self.course.root / "release" / assignment.name
+        release = nbformat.read(self.release_dir / f"{assignment.name}.ipynb", as_version=4)
+        students = {"reference": submission(assignment, release),
+                    "blank": submission(assignment, release, blank=True)}
+        students.update({f"bug-{name}": submission(assignment, release, sources)
+                         for name, (_, sources) in bugs.items()})
+        students.update({f"alt-{name}": submission(assignment, release, sources)
+                         for name, sources in alternatives.items()})
+        folder = root / "submissions"
+        for student, notebook in students.items():
+            target = folder / student / assignment.name
+            target.mkdir(parents=True)
+            nbformat.write(notebook, target / f"{assignment.name}.ipynb")
+        self.exit_code = cli.main(["grade", str(self.course.root), assignment.name, str(folder)])
+        self.scores = {s: self.course.cell_scores(assignment.name, s) for s in students}
+        self.points = {t.grade_id: float(t.points) for t in assignment.tests}
+
+    def lost(self, student) -> set:
+        """Graded cells where the student scored less than full points."""
+        scores = self.scores[student]
+        assert set(scores) == set(self.points), f"{student}: graded cells {sorted(scores)}"
+        return {cell for cell, points in self.points.items() if scores[cell] < points}
+
+
+@pytest.fixture(scope="session")
+def graded(tmp_path_factory):
+    cache = {}
+
+    def get(name) -> GradedClass:
+        if name not in cache:
+            cache[name] = GradedClass(BY_NAME[name], tmp_path_factory.mktemp(name))
+        return cache[name]
+    return get
+
+
+@pytest.mark.parametrize("name", BY_NAME)
+def test_every_submission_is_graded(graded, name):
+    assert graded(name).exit_code == 0
+
+
+@pytest.mark.parametrize("name", BY_NAME)
+def test_reference_gets_full_marks(graded, name):
+    assert graded(name).lost("reference") == set()
+
+
+@pytest.mark.parametrize("name", BY_NAME)
+def test_blank_release_scores_zero(graded, name):
+    scores = graded(name).scores["blank"]
+    assert scores and all(score == 0 for score in scores.values()), scores
+
+
+@pytest.mark.parametrize("name,bug", BUG_CASES)
+def test_planted_bug_loses_exactly_its_cells(graded, name, bug):
+    expected, _ = planted(BY_NAME[name])[0][bug]
+    assert graded(name).lost(f"bug-{bug}") == set(expected)
+
+
+@pytest.mark.parametrize("name,alternative", ALTERNATIVE_CASES)
+def test_alternative_implementation_gets_full_marks(graded, name, alternative):
+    assert graded(name).lost(f"alt-{alternative}") == set()
+
+
+@pytest.mark.parametrize("assignment", ASSIGNMENTS, ids=lambda a: a.name)
+def test_every_graded_cell_has_a_bug_of_its_own(assignment):
+    bugs, _ = planted(assignment)
+    caught_alone = {next(iter(cells)) for cells, _ in bugs.values() if len(cells) == 1}
+    assert {t.grade_id for t in assignment.tests} - caught_alone == set()
+
+
+@pytest.mark.parametrize("name", BY_NAME)
+def test_release_holds_no_solution_and_no_hidden_test(graded, name):
+    text = (graded(name).release_dir / f"{name}.ipynb").read_text(encoding="utf-8")
+    source = nbformat.read(path_of(BY_NAME[name]), as_version=4)
+    assert "BEGIN SOLUTION" not in text and "HIDDEN TESTS" not in text
+    for cell in solution_cells(source).values():
+        body = cell.source.split("### BEGIN SOLUTION")[1].split("### END SOLUTION")[0]
+        for line in filter(None, (line.strip() for line in body.splitlines())):
+            if len(line) > 25:  # long enough to be answer code, not a common word
+                assert line not in text, f"solution line reached the release: {line}"
+
+
+@pytest.mark.parametrize("name", BY_NAME)
+def test_export_and_feedback(graded, name, tmp_path):
+    course = graded(name).course
+    assert cli.main(["export", str(course.root), str(tmp_path / "grades.csv")]) == 0
+    with open(tmp_path / "grades.csv", newline="") as handle:
+        rows = {(r["assignment"], r["student_id"]): r for r in csv.DictReader(handle)}
+    max_score = BY_NAME[name].max_score
+    assert float(rows[(name, "reference")]["score"]) == max_score
+    assert float(rows[(name, "reference")]["max_score"]) == max_score
+    assert float(rows[(name, "blank")]["score"]) == 0.0
+    assert cli.main(["feedback", str(course.root), name]) == 0
+    page = (course.root / "feedback" / "reference" / name / f"{name}.html").read_text(encoding="utf-8")
+    assert f"{max_score:g} / {max_score:g}" in page.replace(".0", "") or str(max_score) in page
