@@ -1,0 +1,39 @@
+# The two commands of the README:
+#   make book   build the rendered book (sets up .venv first if needed), print the page to open
+#   make test   run every test (builds the book first: a page that fails to execute fails)
+PYTHON ?= python3.11
+VENV := .venv
+STAMP := $(VENV)/.installed-$(shell cat requirements.lock pyproject.toml | cksum | cut -d' ' -f1)
+export PATH := $(CURDIR)/$(VENV)/bin:$(PATH)
+export PYTHONHASHSEED := 0
+
+.PHONY: book clean-book test benchmarks notebooks lock
+
+$(STAMP): requirements.lock pyproject.toml
+	test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
+	$(VENV)/bin/python -m pip install --quiet pip==26.3
+	$(VENV)/bin/python -m pip install --quiet -r requirements.lock
+	$(VENV)/bin/python -m pip install --quiet --no-deps --no-build-isolation -e .
+	rm -f $(VENV)/.installed-*
+	touch $@
+
+book: $(STAMP)
+	$(VENV)/bin/python tools/build_book.py
+
+clean-book: $(STAMP)
+	$(VENV)/bin/python tools/build_book.py --clean
+
+test: book
+	$(VENV)/bin/python -m pytest
+
+benchmarks: $(STAMP)
+	for script in benchmarks/bench_*.py; do $(VENV)/bin/python $$script || exit 1; done
+
+notebooks: $(STAMP)
+	$(VENV)/bin/python -m autograder.notebooks
+
+# After a deliberate upgrade of a dependency: re-pin everything from the current venv.
+lock: $(STAMP)
+	{ echo "# The course environment, every package pinned exactly (Python 3.11)."; \
+	  echo "# Regenerate after a deliberate upgrade: make lock"; \
+	  $(VENV)/bin/python -m pip freeze --exclude-editable | sed 's/^torch==\(.*\)+cpu$$/torch==\1/'; } > requirements.lock

@@ -1,0 +1,187 @@
+"""Chapter 2's figures against the published ones.
+
+The reference is Sutton & Barto, *Reinforcement Learning: An Introduction*, 2nd edition (MIT
+Press, 2018), section 2.3 (Figure 2.2), section 2.7 (Figure 2.4) and section 2.8 (Figure 2.5);
+the book's values are read off its plots. The regret checks cite the theory they rest on.
+
+Each tolerance is READ + 4 * SPREAD: READ is how precisely a value can be read off the book's
+plot, SPREAD the standard deviation of our statistic over seeds 0-9 at the run counts used
+here (measured once with ``solutions.bandit_figures``; rerun those seeds to refresh it). The
+tests use a seed outside 0-9, so they check the spread as well as the mean.
+
+Every check is a function of the figure data, and the last tests feed each one data from a
+broken agent to show that it fails.
+"""
+import numpy as np
+import pytest
+
+from solutions import bandit_figures
+from solutions.bandits import GradientBanditAgent, ThompsonAgent, beta_update
+
+SEED = 2024          # not one of the seeds 0-9 the spreads were measured on
+READ_REWARD = 0.05   # an average reward can be read off the book's plots to about +-0.05
+READ_PERCENT = 0.05  # a fraction of optimal actions to about +-5 percentage points
+
+
+def last_100(curve) -> float:
+    """Average of a per-step curve over its last 100 steps (of 1000)."""
+    return float(np.mean(curve[-100:]))
+
+
+def assert_near(name, ours, book, spread, read):
+    tolerance = read + 4 * spread
+    assert abs(ours - book) <= tolerance, (
+        f"{name}: ours {ours:.3f}, book about {book:.3f}, allowed +-{tolerance:.3f} "
+        f"(reading {read} + 4 x spread {spread})")
+
+
+# --- The checks ---------------------------------------------------------------------------------
+
+def check_figure_2_2(results):
+    """Sutton & Barto (2018), Figure 2.2, last 100 of 1000 steps, 2000 runs."""
+    reward = {eps: last_100(r.mean_reward) for eps, r in results.items()}
+    optimal = {eps: last_100(r.optimal_fraction) for eps, r in results.items()}
+    # Book: epsilon = 0.1 averages about 1.35 and takes the optimal action about 80% of the time.
+    # Spread over seeds 0-9 at 2000 runs: 0.011 (reward), 0.007 (fraction optimal).
+    assert_near("Fig 2.2 eps=0.1 average reward", reward[0.1], 1.35, 0.011, READ_REWARD)
+    assert_near("Fig 2.2 eps=0.1 fraction optimal", optimal[0.1], 0.80, 0.007, READ_PERCENT)
+    # Book: greedy averages about 1.0 and is optimal in about a third of the tasks (~35%).
+    # Spread: 0.012 (reward), 0.003 (fraction optimal).
+    assert_near("Fig 2.2 greedy average reward", reward[0.0], 1.0, 0.012, READ_REWARD)
+    assert_near("Fig 2.2 greedy fraction optimal", optimal[0.0], 0.35, 0.003, READ_PERCENT)
+    # Book: epsilon = 0.01 lies between the two on both panels at step 1000. Our margins are
+    # 0.28 and 0.06 (reward), 0.24 and 0.20 (optimal), each more than 3 spreads of the difference.
+    assert reward[0.0] < reward[0.01] < reward[0.1], f"Fig 2.2 rewards not ordered: {reward}"
+    assert optimal[0.0] < optimal[0.01] < optimal[0.1], f"Fig 2.2 optimal fractions not ordered: {optimal}"
+
+
+def check_figure_2_4(results):
+    """Sutton & Barto (2018), Figure 2.4: UCB c = 2 against epsilon-greedy 0.1, last 100 steps."""
+    ucb = last_100(results["UCB c=2"].mean_reward)
+    eps = last_100(results["epsilon-greedy 0.1"].mean_reward)
+    # Book: UCB about 1.5, epsilon-greedy about 1.35. Spread: 0.012 and 0.013.
+    assert_near("Fig 2.4 UCB average reward", ucb, 1.5, 0.012, READ_REWARD)
+    assert_near("Fig 2.4 eps-greedy average reward", eps, 1.35, 0.013, READ_REWARD)
+    # Book: UCB above epsilon-greedy. Our difference is 0.12 with a spread of 0.016.
+    assert ucb > eps, f"Fig 2.4: UCB ({ucb:.3f}) should beat epsilon-greedy ({eps:.3f})"
+
+
+def check_figure_2_5(results):
+    """Sutton & Barto (2018), Figure 2.5: gradient bandit, q* ~ N(4, 1), fraction optimal."""
+    optimal = {key: last_100(r.optimal_fraction) for key, r in results.items()}
+    # Book: with baseline above without, for both step sizes. Our gaps are 0.35 (alpha = 0.1) and
+    # 0.43 (alpha = 0.4), spread 0.013 each.
+    for alpha in (0.1, 0.4):
+        assert optimal[(alpha, True)] > optimal[(alpha, False)], (
+            f"Fig 2.5 alpha={alpha}: with baseline {optimal[(alpha, True)]:.3f} should beat "
+            f"without {optimal[(alpha, False)]:.3f}")
+    # Book: alpha = 0.1 with baseline reaches about 80% optimal. Spread 0.007.
+    assert_near("Fig 2.5 alpha=0.1 with baseline fraction optimal", optimal[(0.1, True)], 0.80,
+                0.007, READ_PERCENT)
+
+
+def slope_ratio(curve) -> float:
+    """Slope over the second half of the horizon divided by the slope over the second quarter.
+
+    1 for linear growth, 1/2 for logarithmic growth (ln T - ln T/2 = ln T/2 - ln T/4 = ln 2, over
+    twice as many steps), 0 for a curve that has stopped growing.
+    """
+    n = len(curve)
+    late = (curve[n - 1] - curve[n // 2 - 1]) / (n - n // 2)
+    early = (curve[n // 2 - 1] - curve[n // 4 - 1]) / (n // 2 - n // 4)
+    return float(late / early)
+
+
+def check_regret(curves):
+    """Regret on the Bernoulli bandit (0.9, 0.8, 0.7, 0.6, 0.5), 500 runs of 5000 steps."""
+    eps, ucb, ts = curves["epsilon-greedy 0.1"], curves["UCB (Hoeffding)"], curves["Thompson sampling"]
+    # Thompson sampling attains the Lai-Robbins rate on Bernoulli bandits (Kaufmann, Korda & Munos,
+    # 2012; Agrawal & Goyal, 2012); UCB with the Hoeffding bonus has a larger constant and
+    # epsilon-greedy linear regret. At T = 5000 ours are about 24, 61 and 121, spreads 0.5, 0.7, 2.1.
+    assert ts[-1] < ucb[-1], f"Thompson's regret {ts[-1]:.1f} should be below UCB's {ucb[-1]:.1f}"
+    assert ts[-1] < eps[-1], f"Thompson's regret {ts[-1]:.1f} should be below eps-greedy's {eps[-1]:.1f}"
+    # Linear growth: a fixed fraction epsilon of steps explores forever, so the slope is constant
+    # and the ratio is 1 (ours 0.95, spread 0.02; a logarithmic curve gives 0.5). Allowed: > 0.85.
+    ratio = slope_ratio(eps)
+    assert ratio > 0.85, f"eps-greedy's regret should grow linearly: slope ratio {ratio:.3f}, expected about 1"
+    # Sublinear (logarithmic, Lai & Robbins 1985) growth for Thompson sampling: ratio about 0.5
+    # (ours 0.51, spread 0.025). Allowed: < 0.7, far below the 1 of linear growth.
+    ratio = slope_ratio(ts)
+    assert ratio < 0.7, f"Thompson's regret should grow sublinearly: slope ratio {ratio:.3f}, expected about 0.5"
+
+
+# --- The book's numbers -------------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def figure_2_2():
+    return bandit_figures.figure_2_2(seed=SEED, n_runs=2000, n_steps=1000)
+
+
+@pytest.fixture(scope="module")
+def figure_2_4():
+    return bandit_figures.figure_2_4(seed=SEED, n_runs=2000, n_steps=1000)
+
+
+@pytest.fixture(scope="module")
+def figure_2_5():
+    return bandit_figures.figure_2_5(seed=SEED, n_runs=2000, n_steps=1000)
+
+
+@pytest.fixture(scope="module")
+def regret():
+    return bandit_figures.regret_curves(seed=SEED, n_runs=500, n_steps=5000)
+
+
+def test_figure_2_2_epsilon_greedy(figure_2_2):
+    check_figure_2_2(figure_2_2)
+
+
+def test_figure_2_4_ucb_beats_epsilon_greedy(figure_2_4):
+    check_figure_2_4(figure_2_4)
+
+
+def test_figure_2_5_baseline_helps(figure_2_5):
+    check_figure_2_5(figure_2_5)
+
+
+def test_regret_thompson_lowest_epsilon_greedy_linear(regret):
+    check_regret(regret)
+
+
+# --- Each check fails on a broken agent ---------------------------------------------------------
+
+def test_figure_2_2_check_fails_without_exploration(figure_2_2):
+    # An epsilon-greedy that never explores: its epsilon = 0.1 curve is the greedy one.
+    broken = dict(figure_2_2)
+    broken[0.1] = figure_2_2[0.0]
+    with pytest.raises(AssertionError, match="Fig 2.2"):
+        check_figure_2_2(broken)
+
+
+def test_figure_2_4_check_fails_when_ucb_is_worse(figure_2_4):
+    # A UCB that performs like epsilon-greedy and vice versa.
+    broken = {"UCB c=2": figure_2_4["epsilon-greedy 0.1"], "epsilon-greedy 0.1": figure_2_4["UCB c=2"]}
+    with pytest.raises(AssertionError, match="Fig 2.4"):
+        check_figure_2_4(broken)
+
+
+def test_figure_2_5_check_fails_if_the_baseline_is_ignored(monkeypatch):
+    # The missing-baseline bug: the agent accepts use_baseline but never subtracts the baseline.
+    class IgnoresBaseline(GradientBanditAgent):
+        def __init__(self, n_runs, k, step_size, use_baseline):
+            super().__init__(n_runs, k, step_size, use_baseline=False)
+
+    monkeypatch.setattr(bandit_figures, "GradientBanditAgent", IgnoresBaseline)
+    with pytest.raises(AssertionError, match="Fig 2.5"):
+        check_figure_2_5(bandit_figures.figure_2_5(seed=SEED, n_runs=2000, n_steps=1000))
+
+
+def test_regret_check_fails_with_a_swapped_beta_update(monkeypatch):
+    # Thompson sampling whose posterior counts a success as a failure and vice versa.
+    class SwappedUpdate(ThompsonAgent):
+        def learn(self, actions, rewards):
+            self.beta, self.alpha = beta_update(self.beta, self.alpha, actions, rewards)
+
+    monkeypatch.setattr(bandit_figures, "ThompsonAgent", SwappedUpdate)
+    with pytest.raises(AssertionError, match="Thompson"):
+        check_regret(bandit_figures.regret_curves(seed=SEED, n_runs=500, n_steps=5000))

@@ -1,0 +1,91 @@
+"""The generated nbgrader source notebooks: up to date, well formed, and built as specified."""
+import ast
+import inspect
+import subprocess
+import textwrap
+import sys
+import nbformat
+import pytest
+
+from autograder.notebooks import REPO, all_assignments, build, exercise_source, literal, path_of, render
+from autograder.spec import Assignment, Exercise, Test
+
+ASSIGNMENTS = all_assignments()
+AUDIT = REPO.parent / "shared" / "tools" / "audit_notebooks.py"
+
+
+@pytest.mark.parametrize("assignment", ASSIGNMENTS, ids=lambda a: a.name)
+def test_committed_notebook_is_up_to_date(assignment):
+    path = path_of(assignment)
+    assert path.exists(), f"{path} missing: run `make notebooks`"
+    assert path.read_text(encoding="utf-8") == render(assignment), (
+        f"{path.name} differs from its specification or from solutions: run `make notebooks`")
+
+
+@pytest.mark.parametrize("assignment", ASSIGNMENTS, ids=lambda a: a.name)
+def test_solution_regions_are_the_reference_bodies(assignment):
+    notebook = nbformat.read(path_of(assignment), as_version=4)
+    cells = {c.metadata["nbgrader"]["grade_id"]: c.source for c in notebook.cells
+             if c.metadata.get("nbgrader", {}).get("solution")}
+    assert set(cells) == {e.function.__name__ for e in assignment.exercises}
+    for exercise in assignment.exercises:
+        # Comments (the solution markers) aside, the cell is the reference function's code.
+        reference = textwrap.dedent(inspect.getsource(exercise.function))
+        assert ast.dump(ast.parse(cells[exercise.function.__name__])) == ast.dump(ast.parse(reference))
+
+
+@pytest.mark.skipif(not AUDIT.exists(), reason="the shared notebook audit is not beside the repository")
+def test_shared_audit_finds_no_problem():
+    result = subprocess.run([sys.executable, str(AUDIT), str(REPO / "notebooks")],
+                            capture_output=True, text=True)
+    assert result.returncode == 0, result.stdout
+
+
+@pytest.mark.parametrize("assignment", ASSIGNMENTS, ids=lambda a: a.name)
+def test_test_cells_have_points_and_are_locked(assignment):
+    cells = [c.metadata.get("nbgrader", {}) for c in build(assignment).cells]
+    graded = [meta for meta in cells if meta.get("grade")]
+    assert len(graded) == len(assignment.tests) > 0
+    assert all(meta["locked"] and meta["points"] > 0 for meta in graded)
+    assert sum(meta["points"] for meta in graded) == assignment.max_score
+
+
+def _answer(x):
+    """Doubles x."""
+    return 2 * x
+
+
+def _no_docstring(x):
+    return x
+
+
+def test_exercise_cell_marks_the_body_after_the_docstring():
+    source = exercise_source(_answer)
+    assert source.splitlines() == ['def _answer(x):', '    """Doubles x."""', "    ### BEGIN SOLUTION",
+                                   "    return 2 * x", "    ### END SOLUTION"]
+    with pytest.raises(ValueError, match="docstring"):
+        exercise_source(_no_docstring)
+
+
+def test_a_test_cell_that_displays_a_value_is_refused():
+    bad = Assignment("bad", [Exercise(_answer), Test("shows_value", 1, visible="_answer(2)")])
+    with pytest.raises(ValueError, match="partial credit"):
+        build(bad)
+
+
+def test_duplicate_grade_ids_are_refused():
+    twice = Assignment("twice", [Test("same", 1, visible="assert True"), Test("same", 1, visible="assert True")])
+    with pytest.raises(ValueError, match="used twice"):
+        build(twice)
+
+
+@pytest.mark.parametrize("value", [0.1 + 0.2, [1, 2.5, -3e-12], {"a": (1, 2)}, float("inf"), None, "x"])
+def test_literals_evaluate_back_to_the_value(value):
+    assert eval(literal(value), {"np": __import__("numpy")}) == (list(value) if isinstance(value, tuple) else value)
+
+
+def test_array_literals_keep_values_and_dtype():
+    import numpy as np
+    array = np.array([[0.1, 1 / 3], [2.0, -np.pi]])
+    back = eval(literal(array), {"np": np})
+    assert back.dtype == array.dtype and np.array_equal(back, array)

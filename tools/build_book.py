@@ -1,0 +1,66 @@
+"""Build the book: the student exercise notebooks first, then Jupyter Book.
+
+    python tools/build_book.py          # incremental: pages whose code did not change come from the cache
+    python tools/build_book.py --clean  # from scratch (the execution cache too)
+
+The exercise pages are the nbgrader *release* of each assignment (no solutions, no hidden
+tests), generated into ``book/exercises/`` by the same instructor code that releases them to
+a class. The build treats every warning as an error and prints the page to open.
+"""
+import argparse
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO))
+
+from autograder.course import Course  # noqa: E402
+
+EXERCISES = REPO / "book" / "exercises"
+BUILD = REPO / "_build"
+
+
+def write_exercise_pages() -> list[Path]:
+    """Release every assignment into a scratch course and copy the student notebooks."""
+    EXERCISES.mkdir(parents=True, exist_ok=True)
+    written = []
+    with tempfile.TemporaryDirectory() as scratch:
+        course = Course.create(Path(scratch) / "course")
+        for assignment in course.assignments:
+            for notebook in sorted(course.release(assignment).glob("*.ipynb")):
+                target = EXERCISES / f"{assignment}.ipynb"
+                shutil.copyfile(notebook, target)
+                written.append(target)
+    return written
+
+
+def build_html() -> int:
+    command = [str(Path(sys.executable).parent / "jupyter-book"), "build", str(REPO),
+               "--builder", "html", "-W", "-n", "--keep-going"]
+    return subprocess.call(command, cwd=REPO)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--clean", action="store_true", help="delete _build (and its cache) first")
+    args = parser.parse_args(argv)
+    start = time.perf_counter()
+    if args.clean and BUILD.exists():
+        shutil.rmtree(BUILD)
+    write_exercise_pages()
+    status = build_html()
+    elapsed = time.perf_counter() - start
+    index = BUILD / "html" / "index.html"
+    if status != 0:
+        print(f"book build FAILED after {elapsed:.0f} s (warnings count as errors; see above)")
+        return status
+    print(f"book built in {elapsed:.0f} s: open {index}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
