@@ -7,10 +7,12 @@ parts:
     chapters:
       - file: book/ch01_intro
       - file: book/ch02_bandits
+      - file: book/ch03_dp
   - caption: Exercises
     chapters:
       - file: book/exercises/ch01_intro
       - file: book/exercises/ch02_bandits
+      - file: book/exercises/ch03_dp
   - caption: Reference
     chapters:
       - file: book/glossary

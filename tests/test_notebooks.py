@@ -34,8 +34,8 @@ def test_solution_regions_are_the_reference_bodies(assignment):
         assert ast.dump(ast.parse(cells[exercise.function.__name__])) == ast.dump(ast.parse(reference))
 
 
-@pytest.mark.skipif(not AUDIT.exists(), reason="the shared notebook audit is not beside the repository")
 def test_shared_audit_finds_no_problem():
+    assert AUDIT.exists(), f"the course's shared notebook audit is missing: expected {AUDIT}"
     result = subprocess.run([sys.executable, str(AUDIT), str(REPO / "notebooks")],
                             capture_output=True, text=True)
     assert result.returncode == 0, result.stdout

@@ -6,10 +6,21 @@
 from gymnasium.envs.registration import register
 
 from rlcourse.envs.bandits import BanditEnv, BernoulliBandits, GaussianBandits
+from rlcourse.envs.gridworld import GridWorld4x4Env, GridWorld5x5Env
+from rlcourse.envs.max_bias import MaxBiasEnv
 from rlcourse.envs.random_walk import RandomWalkEnv
+from rlcourse.envs.windy_gridworld import WindyGridworldEnv
 
-__all__ = ["BanditEnv", "BernoulliBandits", "GaussianBandits", "RandomWalkEnv"]
+__all__ = ["BanditEnv", "BernoulliBandits", "GaussianBandits", "MaxBiasEnv", "RandomWalkEnv",
+           "WindyGridworldEnv"]
 
 register(id="rlcourse/Bandit-v0", entry_point="rlcourse.envs.bandits:BanditEnv",
          max_episode_steps=1000)
 register(id="rlcourse/RandomWalk-v0", entry_point="rlcourse.envs.random_walk:RandomWalkEnv")
+register(id="rlcourse/WindyGridworld-v0",
+         entry_point="rlcourse.envs.windy_gridworld:WindyGridworldEnv")
+register(id="rlcourse/MaxBias-v0", entry_point="rlcourse.envs.max_bias:MaxBiasEnv")
+register(id="rlcourse/GridWorld4x4-v0", entry_point="rlcourse.envs.gridworld:GridWorld4x4Env",
+         max_episode_steps=1000)
+register(id="rlcourse/GridWorld5x5-v0", entry_point="rlcourse.envs.gridworld:GridWorld5x5Env",
+         max_episode_steps=100)

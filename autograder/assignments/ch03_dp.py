@@ -1,0 +1,352 @@
+"""Chapter 3 exercises: Bellman backups, policy evaluation, policy and value iteration."""
+import gymnasium as gym
+import numpy as np
+
+import rlcourse  # noqa: F401  (registers the environments)
+from autograder.spec import Assignment, Code, Exercise, Given, Markdown, Test
+from rlcourse.envs.tabular import FiniteMDP, from_toy_text
+from solutions import dp
+
+
+def _gridworld():
+    return gym.make("rlcourse/GridWorld4x4-v0").unwrapped.mdp()
+
+
+def _gridworld5():
+    return gym.make("rlcourse/GridWorld5x5-v0").unwrapped.mdp()
+
+
+def _cliff():
+    return from_toy_text(gym.make("CliffWalking-v1"), gamma=0.9)
+
+
+def _frozen_lake():
+    return from_toy_text(gym.make("FrozenLake-v1", is_slippery=False), gamma=0.9)
+
+
+def _random_case():
+    """A small stochastic MDP, a random policy and random values."""
+    rng = np.random.default_rng(30)
+    P = rng.dirichlet(np.ones(5), size=(5, 3))
+    R = rng.normal(size=(5, 3)).round(2)
+    pi = rng.dirichlet(np.ones(3), size=5)
+    v = rng.normal(size=5).round(2)
+    mdp = FiniteMDP(P, R, np.zeros(5, dtype=bool), 0.8)
+    return {"P": P, "R": R, "pi": pi, "v": v,
+            "backup": dp.bellman_expectation_backup(mdp, pi, v), "q": dp.q_from_v(mdp, v)}
+
+
+def _cliff_case():
+    """CliffWalking's table defines moves out of its terminal goal: they must not count."""
+    mdp = _cliff()
+    v = np.random.default_rng(31).normal(size=mdp.n_states).round(2)
+    return {"v": v, "backup": dp.bellman_expectation_backup(mdp, dp.uniform_policy(mdp), v),
+            "q": dp.q_from_v(mdp, v)}
+
+
+def _sweeps():
+    mdp = _gridworld()
+    return {"snapshots": dp.evaluation_snapshots(mdp, dp.uniform_policy(mdp), [1, 2, 3, 10])}
+
+
+def _converged():
+    grid, grid5 = _gridworld(), _gridworld5()
+    pi = dp.uniform_policy(grid)
+    return {"v_random": dp.exact_policy_value(grid, pi),
+            "v_random5": dp.exact_policy_value(grid5, dp.uniform_policy(grid5)),
+            "n_sweeps": dp.policy_evaluation(grid, pi, theta=1e-3)[1],
+            "n_in_place": dp.policy_evaluation_in_place(grid, pi, theta=1e-3)[1]}
+
+
+def _in_place_sweep():
+    mdp = _gridworld()
+    return {"v1": dp.policy_evaluation_in_place(mdp, dp.uniform_policy(mdp), max_sweeps=1)[0]}
+
+
+def _greedy_cases():
+    rng = np.random.default_rng(32)
+    q = rng.integers(-2, 3, size=(40, 4)).astype(float)  # small integers: many exact ties
+    q[::3] += rng.uniform(-1e-9, 1e-9, size=q[::3].shape)  # and some near-ties
+    return {"q": q, "mask": dp.greedy_actions(q)}
+
+
+def _optimal():
+    """v* and the greedy actions of q* for the three MDPs the control tests use."""
+    cases = {}
+    for name, mdp in (("grid5", _gridworld5()), ("grid4", _gridworld()), ("lake", _frozen_lake())):
+        v_star = dp.value_iteration(mdp, theta=1e-12)[0]
+        cases[f"v_{name}"] = v_star
+        cases[f"mask_{name}"] = dp.greedy_actions(dp.q_from_v(mdp, v_star)) | mdp.terminal[:, None]
+    return cases
+
+
+def _vi_sweeps():
+    return {"n_grid4": dp.value_iteration(_gridworld(), theta=1e-8)[2],
+            "n_grid5": dp.value_iteration(_gridworld5(), theta=1e-8)[2]}
+
+
+def _check_greedy(policy: str, what: str) -> str:
+    """Test source failing unless ``policy`` is a distribution per state that puts all its
+    probability on actions of ``mask`` (a variable of the test), so any tie-breaking passes.
+
+    ``what`` is a Python expression for the name of the call, shown in the failure message.
+    """
+    return f"""
+        what = {what}
+        policy = as_array({policy}, what, shape=np.shape(mask))
+        assert np.allclose(policy.sum(axis=1), 1.0) and policy.min() >= 0, (
+            f"{{what}}: every row must be a probability distribution over actions")
+        wrong = np.flatnonzero(((policy > 1e-9) & ~mask).any(axis=1))
+        assert wrong.size == 0, f"{{what}}: at states {{wrong.tolist()}} the policy takes a non-greedy action"
+    """
+
+
+ASSIGNMENT = Assignment("ch03_dp", [
+    Markdown(r"""
+        # Chapter 3 exercises: dynamic programming
+
+        Fill in every cell that says `# YOUR CODE HERE` (delete the `raise NotImplementedError()`
+        line) and run the test cell below it: a passing test prints nothing, a failing one says
+        what it tried, what it expected and what it got. When grading, hidden tests check the
+        same ideas on other inputs.
+
+        A finite MDP is a `FiniteMDP` with four fields: `P` of shape `(S, A, S)` with
+        `P[s, a, s2]` $= P(s' \mid s, a)$, `R` of shape `(S, A)` with `R[s, a]` $= R(s, a)$,
+        a boolean `terminal` of shape `(S,)` and `gamma`. `mdp.P @ v` is the array of
+        $\sum_{s'} P(s' \mid s, a)\, v(s')$, shape `(S, A)`. A policy is an array `pi` of shape
+        `(S, A)` with `pi[s, a]` $= \pi(a \mid s)$. **A terminal state is worth 0**: ignore
+        `v[s]` of a terminal successor, and give terminal states the value 0. Use numpy on
+        whole arrays: no Python loop over states, except in the in-place evaluation.
+    """),
+    Code("""
+        import numpy as np
+        import gymnasium as gym
+
+        import rlcourse  # registers "rlcourse/GridWorld4x4-v0" (Example 4.1) and "rlcourse/GridWorld5x5-v0" (Example 3.5)
+        from rlcourse.checks import as_array, check_close, check_equal
+        from rlcourse.envs.tabular import FiniteMDP, from_toy_text
+
+        # A two-state example for the first tests: state 0 stays (action 0) or moves to 1 (action 1);
+        # from state 1, action 0 moves to 0 and action 1 goes to 0 or 1 with probability 1/2 each.
+        tiny = FiniteMDP(P=[[[1, 0], [0, 1]], [[1, 0], [0.5, 0.5]]], R=[[1, 3], [2, -1]],
+                         terminal=[False, False], gamma=0.5)
+        # Three states, one action: 0 -> 1 (reward 0), 1 -> 2 (reward -1), and the terminal state 2,
+        # whose table (as in some gymnasium environments) still defines a move 2 -> 0 paying 5.
+        ending = FiniteMDP(P=[[[0, 1, 0]], [[0, 0, 1]], [[1, 0, 0]]], R=[[0], [-1], [5]],
+                           terminal=[False, False, True], gamma=0.9)
+    """, "setup"),
+    Markdown(r"""
+        ## 1. The Bellman expectation backup
+
+        $$v_{k+1}(s) = \sum_{a} \pi(a \mid s) \Big(R(s, a) + \gamma \sum_{s'} P(s' \mid s, a)\, v_k(s')\Big)$$
+
+        for every state at once. The uniform random policy is given:
+    """),
+    Given((dp.uniform_policy,), "given_policy"),
+    Exercise(dp.bellman_expectation_backup),
+    Test("backup_values", 2, visible="""
+        # q(0, .) = (1 + 0.5 * 2, 3 + 0.5 * 4) = (2, 5) and q(1, .) = (2 + 0.5 * 2, -1 + 0.5 * 3) = (3, 0.5);
+        # with pi(.|0) = (0.25, 0.75) and pi(.|1) = (1, 0): v_new = (0.25 * 2 + 0.75 * 5, 3) = (4.25, 3).
+        # (Integer values in, float values out.)
+        pi = np.array([[0.25, 0.75], [1.0, 0.0]])
+        check_close(bellman_expectation_backup(tiny, pi, np.array([2, 4])), [4.25, 3.0],
+                    "bellman_expectation_backup(tiny, pi, v=[2, 4])")
+    """, hidden="""
+        mdp = FiniteMDP($P, $R, np.zeros(5, dtype=bool), 0.8)
+        check_close(bellman_expectation_backup(mdp, $pi, $v), $backup,
+                    "bellman_expectation_backup on a random 5-state MDP, gamma=0.8")
+    """, expected=_random_case),
+    Test("backup_terminal", 1, visible="""
+        # v = (1, 2, 100): 0 -> 1 gives 0 + 0.9 * 2 = 1.8; 1 -> 2 gives -1 + 0.9 * 0 = -1 (a terminal
+        # successor is worth 0, whatever v[2] says); the terminal state itself gets 0.
+        check_close(bellman_expectation_backup(ending, np.ones((3, 1)), np.array([1.0, 2.0, 100.0])),
+                    [1.8, -1.0, 0.0], "bellman_expectation_backup(ending, pi, v=[1, 2, 100])")
+    """, hidden="""
+        cliff = from_toy_text(gym.make("CliffWalking-v1"), gamma=0.9)
+        check_close(bellman_expectation_backup(cliff, uniform_policy(cliff), $v), $backup,
+                    "bellman_expectation_backup on CliffWalking (its goal is terminal), random v")
+    """, expected=_cliff_case),
+    Markdown(r"""
+        ## 2. Iterative policy evaluation
+
+        Apply the backup again and again, $v_0 \to v_1 \to \dots \to v_\pi$, each sweep computed
+        from the previous sweep's values only (two arrays). Stop after the first sweep whose
+        largest change $\max_s |v_k(s) - v_{k-1}(s)|$ is below `theta`: an **absolute**
+        tolerance. Sutton & Barto's Fig 4.1 shows $v_k$ of the random policy on the 4x4
+        gridworld (every move costs 1, the shaded corners 0 and 15 are terminal, $\gamma = 1$).
+    """),
+    Exercise(dp.policy_evaluation),
+    Test("evaluation_sweeps", 2, visible="""
+        # Sutton & Barto Fig 4.1, left column, to the printed precision (one decimal: we allow 0.05;
+        # the exact v_2(1) = -1.75 is printed -1.7).
+        grid = gym.make("rlcourse/GridWorld4x4-v0").unwrapped.mdp()
+        pi = uniform_policy(grid)
+        for k, row in ((1, [0.0, -1.0, -1.0, -1.0]), (2, [0.0, -1.7, -2.0, -2.0]),
+                       (3, [0.0, -2.4, -2.9, -3.0]), (10, [0.0, -6.1, -8.4, -9.0])):
+            v, n_sweeps = policy_evaluation(grid, pi, theta=0.0, max_sweeps=k)
+            check_equal(n_sweeps, k, f"sweeps run by policy_evaluation(grid, pi, theta=0, max_sweeps={k})")
+            check_close(np.asarray(v)[:4], row, f"top row of v_{k} (Fig 4.1)", atol=0.05 + 1e-9, rtol=0)
+    """, hidden="""
+        for k, expected in zip((1, 2, 3, 10), $snapshots):
+            check_close(policy_evaluation(grid, pi, theta=0.0, max_sweeps=k)[0], expected,
+                        f"v_{k} of the random policy on the 4x4 gridworld")
+    """, expected=_sweeps),
+    Test("evaluation_converges", 2, visible="""
+        # Fig 4.1 at k = infinity: 0, -14, -20, -22 on the top row and -18 at state 5; Fig 3.2
+        # (5x5 gridworld, gamma = 0.9): 3.3, 8.8, 4.4, 5.3, 1.5 on the top row. One decimal printed.
+        grid = gym.make("rlcourse/GridWorld4x4-v0").unwrapped.mdp()
+        v, _ = policy_evaluation(grid, uniform_policy(grid), theta=1e-10)
+        check_close(np.asarray(v)[[0, 1, 2, 3, 5]], [0.0, -14.0, -20.0, -22.0, -18.0],
+                    "v_pi of the random policy, 4x4 gridworld (Fig 4.1)", atol=0.05, rtol=0)
+        grid5 = gym.make("rlcourse/GridWorld5x5-v0").unwrapped.mdp()
+        v5, _ = policy_evaluation(grid5, uniform_policy(grid5), theta=1e-10)
+        check_close(np.asarray(v5)[:5], [3.3, 8.8, 4.4, 5.3, 1.5],
+                    "top row of v_pi of the random policy, 5x5 gridworld (Fig 3.2)", atol=0.05, rtol=0)
+        # With theta = 1e-3 the largest change first drops below 1e-3 at sweep $n_sweeps.
+        _, n_sweeps = policy_evaluation(grid, uniform_policy(grid), theta=1e-3)
+        check_equal(n_sweeps, $n_sweeps, "sweeps of policy_evaluation(grid, pi, theta=1e-3) "
+                    "(stop on the first sweep with max_s |v_k(s) - v_{k-1}(s)| < theta)")
+    """, hidden="""
+        check_close(v, $v_random, "v_pi of the random policy, 4x4 gridworld, every state", atol=1e-6)
+        check_close(v5, $v_random5, "v_pi of the random policy, 5x5 gridworld, every state", atol=1e-6)
+    """, expected=_converged),
+    Markdown(r"""
+        ## 3. In-place policy evaluation
+
+        With a single array, a state's new value is used at once by the states backed up after
+        it in the same sweep. Back the states up in order $0, 1, \dots, S-1$ (a Python loop over
+        states is the point here). Same stopping rule as above.
+    """),
+    Exercise(dp.policy_evaluation_in_place),
+    Test("in_place_sweep", 1, visible="""
+        # One in-place sweep from v = 0 on the 4x4 gridworld: v(1) = -1 + (0 + 0 + 0 + 0) / 4 = -1,
+        # then v(2) = -1 + (0 + 0 + 0 + v(1)) / 4 = -1.25, then v(3) = -1 + (0 + 0 + 0 + v(2)) / 4 = -1.3125.
+        grid = gym.make("rlcourse/GridWorld4x4-v0").unwrapped.mdp()
+        v, n_sweeps = policy_evaluation_in_place(grid, uniform_policy(grid), max_sweeps=1)
+        check_close(np.asarray(v)[:4], [0.0, -1.0, -1.25, -1.3125], "top row after one in-place sweep")
+    """, hidden="""
+        check_close(v, $v1, "every state after one in-place sweep")
+    """, expected=_in_place_sweep),
+    Test("in_place_converges", 1, visible="""
+        # In place reaches the same v_pi (Fig 4.1: 0, -14, -20, -22 on the top row) and, here, in
+        # fewer sweeps than with two arrays: $n_in_place instead of $n_sweeps for theta = 1e-3.
+        grid = gym.make("rlcourse/GridWorld4x4-v0").unwrapped.mdp()
+        v, _ = policy_evaluation_in_place(grid, uniform_policy(grid), theta=1e-10)
+        check_close(v, $v_random, "v_pi from in-place evaluation, theta=1e-10", atol=1e-6)
+        _, n_sweeps = policy_evaluation_in_place(grid, uniform_policy(grid), theta=1e-3)
+        check_equal(n_sweeps, $n_in_place, "sweeps of in-place evaluation, theta=1e-3")
+    """, expected=_converged),
+    Markdown(r"""
+        ## 4. Action values from state values
+
+        $$q(s, a) = R(s, a) + \gamma \sum_{s'} P(s' \mid s, a)\, v(s'),$$
+
+        with terminal successors worth 0 and the rows of terminal states 0.
+    """),
+    Exercise(dp.q_from_v),
+    Test("q_values", 2, visible="""
+        # The q of the backup test: q(0, .) = (2, 5), q(1, .) = (3, 0.5) for v = (2, 4).
+        check_close(q_from_v(tiny, np.array([2.0, 4.0])), [[2.0, 5.0], [3.0, 0.5]], "q_from_v(tiny, v=[2, 4])")
+    """, hidden="""
+        mdp = FiniteMDP($P, $R, np.zeros(5, dtype=bool), 0.8)
+        check_close(q_from_v(mdp, $v), $q, "q_from_v on a random stochastic 5-state MDP, gamma=0.8")
+    """, expected=_random_case),
+    Test("q_terminal", 1, visible="""
+        # As in the backup: q(0) = 1.8, q(1) = -1 + 0.9 * 0, and the terminal state's row is 0.
+        check_close(q_from_v(ending, np.array([1.0, 2.0, 100.0])), [[1.8], [-1.0], [0.0]],
+                    "q_from_v(ending, v=[1, 2, 100])")
+    """, hidden="""
+        cliff = from_toy_text(gym.make("CliffWalking-v1"), gamma=0.9)
+        check_close(q_from_v(cliff, $v), $q, "q_from_v on CliffWalking (its goal is terminal), random v")
+    """, expected=_cliff_case),
+    Markdown(r"""
+        ## 5. Greedy policy improvement
+
+        $\pi'(s) = \arg\max_a q(s, a)$. Several actions may tie; computed values carry rounding
+        errors, so count as tied every action within `atol` of the best. `greedy_actions`
+        returns all of them (Fig 4.1 draws every tied arrow); `greedy_policy` picks one per
+        state and returns it as a deterministic policy of shape `(S, A)`.
+    """),
+    Exercise(dp.greedy_actions),
+    Test("greedy_actions_ties", 1, visible="""
+        q = np.array([[1.0, 3.0, 3.0], [2.0, 1.0, 0.0], [0.0, 1e-9, 0.0]])
+        expected = np.array([[False, True, True], [True, False, False], [True, True, True]])
+        check_equal(greedy_actions(q), expected.astype(int), "greedy_actions(q) (1e-9 is within atol=1e-6 of 0)")
+    """, hidden="""
+        check_equal(greedy_actions($q), $mask.astype(int), "greedy_actions on 40 states with ties")
+    """, expected=_greedy_cases),
+    Exercise(dp.greedy_policy),
+    Test("greedy_policy_one_hot", 2, visible="""
+        q = np.array([[1.0, 3.0, 3.0], [2.0, 1.0, 0.0], [-5.0, -1.0, -2.0], [0.0, 0.0, 0.0]])
+        policy = as_array(greedy_policy(q), "greedy_policy(q)", shape=(4, 3))
+        assert np.all((policy == 0) | (policy == 1)) and np.all(policy.sum(axis=1) == 1), (
+            f"greedy_policy(q) should put probability 1 on one action per state, got {policy.tolist()}")
+        check_equal(policy[1:3].argmax(axis=1), [0, 1], "greedy actions of states 1 and 2")
+        assert policy[0, 0] == 0, "state 0: action 0 is not greedy (q = 1 < 3)"
+    """, hidden="""
+        q = $q
+        policy = as_array(greedy_policy(q), "greedy_policy on 40 states with ties", shape=q.shape)
+        assert np.all((policy == 0) | (policy == 1)) and np.all(policy.sum(axis=1) == 1), (
+            "greedy_policy should put probability 1 on one action per state")
+        assert np.all($mask[policy == 1]), "greedy_policy chose an action that is not greedy"
+    """, expected=_greedy_cases),
+    Markdown(r"""
+        ## 6. Policy iteration
+
+        Start from the uniform random policy; evaluate it (`policy_evaluation`), improve it
+        greedily (`q_from_v`, `greedy_policy`), and repeat until improvement stops: when every
+        action the policy takes is already greedy. (Stopping only when the policy is unchanged
+        can cycle forever between equally good policies: Sutton & Barto, Exercise 4.4.)
+    """),
+    Exercise(dp.policy_iteration),
+    Test("policy_iteration_optimal", 3, visible="""
+        # Sutton & Barto Fig 3.5: the top row of v* on the 5x5 gridworld is 22.0, 24.4, 22.0, 19.4, 17.5.
+        grid5 = gym.make("rlcourse/GridWorld5x5-v0").unwrapped.mdp()
+        pi, v, n_iterations, n_sweeps = policy_iteration(grid5)
+        check_close(np.asarray(v)[:5], [22.0, 24.4, 22.0, 19.4, 17.5], "top row of v* from policy_iteration (Fig 3.5)",
+                    atol=0.05, rtol=0)
+        mask = $mask_grid5
+    """ + _check_greedy("pi", '"the policy of policy_iteration(grid5)"'), hidden="""
+        check_close(v, $v_grid5, "v* of the 5x5 gridworld, every state", atol=1e-6)
+        for name, mdp, v_star, mask in (
+                ("4x4 gridworld", gym.make("rlcourse/GridWorld4x4-v0").unwrapped.mdp(), $v_grid4, $mask_grid4),
+                ("FrozenLake 4x4, not slippery, gamma 0.9",
+                 from_toy_text(gym.make("FrozenLake-v1", is_slippery=False), gamma=0.9), $v_lake, $mask_lake)):
+            pi, v, n_iterations, n_sweeps = policy_iteration(mdp)
+            check_close(v, v_star, f"v* of the {name}", atol=1e-6)
+    """ + _check_greedy("pi", 'f"the policy of policy_iteration on the {name}"').replace(
+        "\n        ", "\n            "), expected=_optimal),
+    Markdown(r"""
+        ## 7. Value iteration
+
+        $v_{k+1}(s) = \max_a \big(R(s, a) + \gamma \sum_{s'} P(s' \mid s, a)\, v_k(s')\big)$ from
+        $v_0 = 0$, all states at once, with the same absolute stopping rule; then extract the
+        greedy policy from the final values.
+    """),
+    Exercise(dp.value_iteration),
+    Test("value_iteration_optimal", 2, visible="""
+        # Fig 3.5 again: 22.0, 24.4, 22.0, 19.4, 17.5, and the optimal policy.
+        grid5 = gym.make("rlcourse/GridWorld5x5-v0").unwrapped.mdp()
+        v, pi, n_sweeps = value_iteration(grid5)
+        check_close(np.asarray(v)[:5], [22.0, 24.4, 22.0, 19.4, 17.5], "top row of v* from value_iteration (Fig 3.5)",
+                    atol=0.05, rtol=0)
+        mask = $mask_grid5
+    """ + _check_greedy("pi", '"the policy of value_iteration(grid5)"'), hidden="""
+        check_close(v, $v_grid5, "v* of the 5x5 gridworld, every state", atol=1e-6)
+        for name, mdp, v_star, mask in (
+                ("4x4 gridworld", gym.make("rlcourse/GridWorld4x4-v0").unwrapped.mdp(), $v_grid4, $mask_grid4),
+                ("FrozenLake 4x4, not slippery, gamma 0.9",
+                 from_toy_text(gym.make("FrozenLake-v1", is_slippery=False), gamma=0.9), $v_lake, $mask_lake)):
+            v, pi, n_sweeps = value_iteration(mdp)
+            check_close(v, v_star, f"v* of the {name}", atol=1e-6)
+    """ + _check_greedy("pi", 'f"the policy of value_iteration on the {name}"').replace(
+        "\n        ", "\n            "), expected=_optimal),
+    Test("value_iteration_stopping", 1, visible="""
+        # theta = 1e-8: on the 4x4 gridworld the values stop changing after sweep $n_grid4.
+        grid = gym.make("rlcourse/GridWorld4x4-v0").unwrapped.mdp()
+        check_equal(value_iteration(grid, theta=1e-8)[2], $n_grid4, "sweeps of value_iteration(grid, theta=1e-8)")
+    """, hidden="""
+        grid5 = gym.make("rlcourse/GridWorld5x5-v0").unwrapped.mdp()
+        check_equal(value_iteration(grid5, theta=1e-8)[2], $n_grid5, "sweeps of value_iteration(grid5, theta=1e-8)")
+    """, expected=_vi_sweeps),
+])
