@@ -8,11 +8,13 @@ parts:
       - file: book/ch01_intro
       - file: book/ch02_bandits
       - file: book/ch03_dp
+      - file: book/ch04_td
   - caption: Exercises
     chapters:
       - file: book/exercises/ch01_intro
       - file: book/exercises/ch02_bandits
       - file: book/exercises/ch03_dp
+      - file: book/exercises/ch04_td
   - caption: Reference
     chapters:
       - file: book/glossary

@@ -1,5 +1,6 @@
 """Helpers for the tests that run the real nbgrader pipeline on made-up submissions."""
 import importlib
+import re
 
 import nbformat
 
@@ -37,3 +38,36 @@ def planted(assignment):
     except ModuleNotFoundError:
         return {}, {}  # the test that every graded cell has a bug of its own then fails
     return module.BUGS, module.ALTERNATIVES
+
+
+REGIONS = (("### BEGIN SOLUTION", "### END SOLUTION"), ("### BEGIN HIDDEN TESTS", "### END HIDDEN TESTS"))
+
+
+def _split(notebook) -> tuple[list[str], list[str]]:
+    """(lines inside solution and hidden-test regions, lines outside them) of a notebook."""
+    secret, public = [], []
+    for cell in notebook.cells:
+        text = cell.source
+        for begin, end in REGIONS:
+            pattern = re.escape(begin) + r"(.*?)" + re.escape(end)
+            for region in re.findall(pattern, text, flags=re.S):
+                secret += region.splitlines()
+            text = re.sub(pattern, "", text, flags=re.S)
+        public += text.splitlines()
+    return secret, public
+
+
+def secret_lines(assignment, published_by=()) -> list[str]:
+    """Lines of the assignment's solution regions and hidden tests that are not public.
+
+    A line is public when it also stands outside those regions, in this notebook or in one of
+    ``published_by`` (assignments whose given code deliberately hands out earlier answers),
+    or inside such a line (a call's signature inside its ``def`` line).
+    """
+    secret, public = _split(nbformat.read(path_of(assignment), as_version=4))
+    for other in published_by:
+        public += _split(nbformat.read(path_of(other), as_version=4))[1]
+    public_text = "\n".join(line.strip() for line in public)
+    # Short lines ("return q", "else:") say nothing about the answer and occur everywhere.
+    return sorted({line.strip() for line in secret
+                   if len(line.strip()) >= 24 and line.strip() not in public_text})

@@ -7,13 +7,13 @@ sources. It must also work offline: every script and stylesheet is served from t
 import re
 from functools import lru_cache
 from html import unescape
-from pathlib import Path
 
 import nbformat
 import pytest
 from bs4 import BeautifulSoup
 
-from autograder.notebooks import REPO, all_assignments, path_of
+from autograder.notebooks import REPO, all_assignments
+from tests.grading import secret_lines
 
 HTML = REPO / "_build" / "html"
 ASSIGNMENTS = all_assignments()
@@ -42,30 +42,14 @@ def published_text() -> str:
     return "\n".join(parts)
 
 
-def _secret_lines(assignment) -> list[str]:
-    """Lines of the solution regions and hidden tests that do not occur elsewhere in the notebook."""
-    notebook = nbformat.read(path_of(assignment), as_version=4)
-    secret, public = [], []
-    for cell in notebook.cells:
-        text = cell.source
-        for begin, end in (("### BEGIN SOLUTION", "### END SOLUTION"),
-                           ("### BEGIN HIDDEN TESTS", "### END HIDDEN TESTS")):
-            for region in re.findall(re.escape(begin) + r"(.*?)" + re.escape(end), text, flags=re.S):
-                secret += region.splitlines()
-            text = re.sub(re.escape(begin) + r".*?" + re.escape(end), "", text, flags=re.S)
-        public += text.splitlines()
-    public_set = {line.strip() for line in public}
-    # Short lines ("return q", "else:") say nothing about the answer and occur everywhere.
-    return sorted({line.strip() for line in secret
-                   if len(line.strip()) >= 24 and line.strip() not in public_set})
-
-
 @pytest.mark.parametrize("assignment", ASSIGNMENTS, ids=lambda a: a.name)
 def test_no_solution_code_or_hidden_test_is_published(assignment):
     text = published_text()
     for marker in ("BEGIN SOLUTION", "END SOLUTION", "BEGIN HIDDEN TESTS", "END HIDDEN TESTS"):
         assert marker not in text, f"{marker!r} reached the built book"
-    lines = _secret_lines(assignment)
+    # A later chapter may hand out an earlier chapter's answers as given code (chapter 4
+    # gives chapter 1's episode loop): what a notebook shows openly is public.
+    lines = secret_lines(assignment, published_by=ASSIGNMENTS)
     assert lines, "no secret lines found: the scan would prove nothing"
     leaked = [line for line in lines if line in text]
     assert not leaked, f"{assignment.name}: lines of the answer or hidden tests are in the book: {leaked[:5]}"
@@ -100,7 +84,7 @@ def test_every_script_and_stylesheet_is_served_by_the_book():
 def test_chapter_math_is_rendered_by_the_local_mathjax(page):
     html = (HTML / "book" / f"{page}.html").read_text(encoding="utf-8")
     scripts = [tag.get("src", "") for tag in BeautifulSoup(html, "html.parser").find_all("script")]
-    assert any(src.endswith("_static/mathjax/tex-svg-full.js") for src in scripts), scripts
+    assert any(src.split("?")[0].endswith("_static/mathjax/tex-svg-full.js") for src in scripts), scripts
     assert (HTML / "_static" / "mathjax" / "tex-svg-full.js").stat().st_size > 1_000_000
     assert html.count('class="math') > 5, "the chapter's math did not reach the page"
 

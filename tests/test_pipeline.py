@@ -6,15 +6,14 @@ answers, the blank release, one submission per planted bug and one per alternati
 implementation. The tests then read the gradebook.
 """
 import csv
-import json
 
 import nbformat
 import pytest
 
 from autograder import cli
 from autograder.course import Course
-from autograder.notebooks import all_assignments, path_of
-from tests.grading import planted, solution_cells, submission
+from autograder.notebooks import all_assignments
+from tests.grading import planted, secret_lines, submission
 
 ASSIGNMENTS = all_assignments()
 BY_NAME = {a.name: a for a in ASSIGNMENTS}
@@ -103,13 +102,12 @@ def test_every_graded_cell_has_a_bug_of_its_own(assignment):
 @pytest.mark.parametrize("name", BY_NAME)
 def test_release_holds_no_solution_and_no_hidden_test(graded, name):
     text = (graded(name).release_dir / f"{name}.ipynb").read_text(encoding="utf-8")
-    source = nbformat.read(path_of(BY_NAME[name]), as_version=4)
     assert "BEGIN SOLUTION" not in text and "HIDDEN TESTS" not in text
-    for cell in solution_cells(source).values():
-        body = cell.source.split("### BEGIN SOLUTION")[1].split("### END SOLUTION")[0]
-        for line in filter(None, (line.strip() for line in body.splitlines())):
-            if len(line) > 25:  # long enough to be answer code, not a common word
-                assert line not in text, f"solution line reached the release: {line}"
+    release = "\n".join(cell.source for cell in nbformat.reads(text, as_version=4).cells)
+    lines = secret_lines(BY_NAME[name])
+    assert lines, "no secret lines found: the scan would prove nothing"
+    leaked = [line for line in lines if line in release]
+    assert not leaked, f"lines of the answers or hidden tests reached the release: {leaked[:5]}"
 
 
 @pytest.mark.parametrize("name", BY_NAME)

@@ -11,8 +11,8 @@ from rlcourse.envs.max_bias import MaxBiasEnv
 from rlcourse.envs.random_walk import RandomWalkEnv
 from rlcourse.envs.windy_gridworld import WindyGridworldEnv
 
-__all__ = ["BanditEnv", "BernoulliBandits", "GaussianBandits", "MaxBiasEnv", "RandomWalkEnv",
-           "WindyGridworldEnv"]
+__all__ = ["BanditEnv", "BernoulliBandits", "GaussianBandits", "GridWorld4x4Env", "GridWorld5x5Env",
+           "MaxBiasEnv", "RandomWalkEnv", "WindyGridworldEnv"]
 
 register(id="rlcourse/Bandit-v0", entry_point="rlcourse.envs.bandits:BanditEnv",
          max_episode_steps=1000)
