@@ -1,63 +1,73 @@
 """rl-course-grade: set up a course, release assignments, grade a class, export, feedback.
 
-    rl-course-grade setup COURSE_DIR
-    rl-course-grade release COURSE_DIR ASSIGNMENT
-    rl-course-grade grade COURSE_DIR ASSIGNMENT SUBMISSIONS_DIR
-    rl-course-grade export COURSE_DIR grades.csv
+    rl-course-grade setup    COURSE_DIR [--db URL]
+    rl-course-grade release  COURSE_DIR ASSIGNMENT
+    rl-course-grade grade    COURSE_DIR ASSIGNMENT SUBMISSIONS_DIR [--workers N] [--force]
+    rl-course-grade export   COURSE_DIR grades.csv
     rl-course-grade feedback COURSE_DIR ASSIGNMENT
+
+Every command takes ``--db URL`` to use another gradebook than the one the course names.
 """
 import argparse
+import os
 import sys
 from pathlib import Path
 
-from autograder.course import Course, CourseError
-from autograder.submissions import collect
+from autograder.class_grading import SUBMISSION_TIMEOUT_SECONDS, grade_class
+from autograder.course import CELL_TIMEOUT_SECONDS, Course, CourseError
+from autograder.exporting import export_with_status
+
+
+def _course(args) -> Course:
+    return Course(args.course, db_url=args.db,
+                  cell_timeout=getattr(args, "cell_timeout", CELL_TIMEOUT_SECONDS))
 
 
 def _setup(args) -> int:
-    course = Course.create(args.course)
+    """Create (or refresh) a course directory with every assignment and an empty gradebook."""
+    course = Course.create(args.course, db_url=args.db)
     print(f"course directory {course.root} with assignments: {', '.join(course.assignments)}")
     return 0
 
 
 def _release(args) -> int:
-    path = Course(args.course).release(args.assignment)
+    """Generate the student version of an assignment."""
+    path = _course(args).release(args.assignment)
     print(f"student version of {args.assignment} in {path}")
     return 0
 
 
 def _grade(args) -> int:
-    course = Course(args.course)
-    if args.assignment not in course.assignments:
-        raise CourseError(f"unknown assignment {args.assignment!r}; this course has {course.assignments}")
-    notebook = sorted((course.root / "source" / args.assignment).glob("*.ipynb"))[0].name
-    collected = collect(args.submissions, course.root, args.assignment, notebook)
-    failed = dict(collected.problems)
-    for i, student in enumerate(collected.students, start=1):
-        result = course.autograde(args.assignment, student)
-        status = "graded" if result.success else "could not be graded"
-        if not result.success:
-            failed[student] = result.error.strip().splitlines()[-1] if result.error.strip() else "unknown error"
-        print(f"[{i}/{len(collected.students)}] {student}: {status}", flush=True)
-    for student, why in sorted(failed.items()):
-        print(f"not graded: {student}: {why}")
-    print(f"{len(collected.students) - len(set(failed) & set(collected.students))} graded, "
-          f"{len(failed)} not graded")
-    return 1 if failed else 0
+    """Collect a folder of submissions and autograde the whole class in parallel."""
+    course = _course(args)
+    report = grade_class(course, args.assignment, args.submissions, workers=args.workers,
+                         force=args.force, submission_timeout=args.submission_timeout)
+    print(report.table())
+    return 1 if report.failed or any(row[1] != "graded" for row in report.rows) else 0
 
 
 def _export(args) -> int:
-    path = Course(args.course).export_csv(args.csv)
+    """Write every grade to CSV, with a status column (graded / not submitted / could not be graded)."""
+    path = export_with_status(_course(args), args.csv)
     print(f"grades written to {path}")
     return 0
 
 
 def _feedback(args) -> int:
-    result = Course(args.course).generate_feedback(args.assignment)
+    """Write feedback HTML for every graded student (visible tests only)."""
+    course = _course(args)
+    result = course.generate_feedback(args.assignment)
     if not result.success:
         raise CourseError(f"feedback failed:\n{result.error}")
-    print(f"feedback in {Path(args.course).resolve() / 'feedback'}")
+    print(f"feedback in {course.root / 'feedback'}")
     return 0
+
+
+def _positive(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError("must be at least 1")
+    return value
 
 
 def parser() -> argparse.ArgumentParser:
@@ -72,7 +82,20 @@ def parser() -> argparse.ArgumentParser:
         command.add_argument("course", type=Path, help="the course directory")
         for argument in extra:
             command.add_argument(argument, type=Path if argument in ("submissions", "csv") else str)
+        command.add_argument("--db", metavar="URL", help="gradebook database (SQLAlchemy URL), "
+                             "e.g. postgresql+psycopg://grader@localhost/rl_course")
         command.set_defaults(handler=handler)
+        if name == "grade":
+            command.add_argument("--workers", type=_positive, default=os.cpu_count() or 1,
+                                 help="worker processes (default: the number of cores)")
+            command.add_argument("--force", action="store_true",
+                                 help="grade every submission again, even unchanged ones")
+            command.add_argument("--cell-timeout", type=_positive, default=CELL_TIMEOUT_SECONDS,
+                                 help=f"seconds one cell may run (default {CELL_TIMEOUT_SECONDS})")
+            command.add_argument("--submission-timeout", type=_positive,
+                                 default=SUBMISSION_TIMEOUT_SECONDS,
+                                 help="seconds one submission may take in all "
+                                      f"(default {SUBMISSION_TIMEOUT_SECONDS})")
     return top
 
 
@@ -80,7 +103,7 @@ def main(argv=None) -> int:
     args = parser().parse_args(argv)
     try:
         return args.handler(args)
-    except (CourseError, FileNotFoundError) as error:
+    except (CourseError, FileNotFoundError, NotADirectoryError) as error:
         print(f"rl-course-grade: {error}", file=sys.stderr)
         return 2
 

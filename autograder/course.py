@@ -6,6 +6,7 @@ nbgrader's own apps through ``NbGraderAPI``, so an instructor may also use the p
 ``nbgrader`` commands in the same directory.
 """
 import os
+import re
 import shutil
 import sys
 from contextlib import contextmanager
@@ -16,30 +17,69 @@ from nbgrader.api import Gradebook, MissingEntry
 from nbgrader.apps import NbGraderAPI
 from nbgrader.coursedir import CourseDirectory
 from nbgrader.plugins.export import CsvExportPlugin
-from traitlets.config import Config
+from traitlets.config import Config, PyFileConfigLoader
 
 from autograder.notebooks import NOTEBOOKS
 
 COURSE_ID = "rl-course"
 CELL_TIMEOUT_SECONDS = 60  # per cell; nbgrader's default of 30 s is set explicitly instead
+MAX_OUTPUT_CHARS = 100_000  # per stream output of a cell, in the graded notebook and feedback
+
+# nbgrader's autograde steps, with two of ours: scores ignore stderr, outputs are capped in size.
+AUTOGRADE_PREPROCESSORS = [
+    "nbgrader.preprocessors.Execute",
+    "nbgrader.preprocessors.IgnorePattern",
+    "nbconvert.preprocessors.ClearMetadataPreprocessor",
+    "autograder.preprocessors.LimitOutputSize",
+    "autograder.preprocessors.SaveAutoGradesIgnoringStderr",
+    "nbgrader.preprocessors.AssignLatePenalties",
+    "nbgrader.preprocessors.CheckCellMetadata",
+]
+# nbgrader's feedback steps, with hidden tests (and tracebacks that quote them) removed.
+FEEDBACK_PREPROCESSORS = [
+    "nbgrader.preprocessors.GetGrades",
+    "autograder.preprocessors.HideHiddenTests",
+    "nbconvert.preprocessors.CSSHTMLHeaderPreprocessor",
+]
 
 
 class CourseError(RuntimeError):
     """A course step failed; the message says which and why."""
 
 
-def settings(root: Path) -> dict:
-    """nbgrader settings of a course rooted at ``root``: the one source for the API and the file."""
+def sqlite_url(root: Path) -> str:
+    """The default gradebook: ``gradebook.db`` in the course directory."""
+    return f"sqlite:///{Path(root) / 'gradebook.db'}"
+
+
+def settings(root: Path, db_url: str | None = None, cell_timeout: int = CELL_TIMEOUT_SECONDS) -> dict:
+    """nbgrader settings of a course rooted at ``root``: the one source for the API and the file.
+
+    The ``Execute`` section is where the kernel is chosen and started: a kernel wrapper (a
+    sandbox, a memory limit) plugs in here, e.g. ``Execute.kernel_name`` naming a kernelspec
+    whose ``argv`` starts the wrapper, or ``Execute.extra_arguments``.
+    """
     return {
-        "CourseDirectory": {"root": str(root), "course_id": COURSE_ID},
-        "Execute": {"timeout": CELL_TIMEOUT_SECONDS, "interrupt_on_timeout": True},
+        "CourseDirectory": {"root": str(root), "course_id": COURSE_ID,
+                            "db_url": db_url or sqlite_url(root)},
+        "Execute": {"timeout": int(cell_timeout), "interrupt_on_timeout": True,
+                    "raise_on_iopub_timeout": True},
+        "Autograde": {"autograde_preprocessors": AUTOGRADE_PREPROCESSORS},
+        "GenerateFeedback": {"preprocessors": FEEDBACK_PREPROCESSORS},
+        "LimitOutputSize": {"max_chars": MAX_OUTPUT_CHARS},
     }
 
 
-def _config_file(root: Path) -> str:
+def configured_db_url(root: Path) -> str:
+    """The gradebook URL written in the course's ``nbgrader_config.py`` (sqlite by default)."""
+    config = PyFileConfigLoader("nbgrader_config.py", path=str(root)).load_config()
+    return config.get("CourseDirectory", {}).get("db_url") or sqlite_url(root)
+
+
+def _config_file(root: Path, db_url: str | None = None) -> str:
     lines = ["# nbgrader configuration of this course, written by `rl-course-grade setup`.",
              "c = get_config()  # noqa: F821"]
-    for section, values in settings(root).items():
+    for section, values in settings(root, db_url).items():
         lines += [f"c.{section}.{key} = {value!r}" for key, value in values.items()]
     return "\n".join(lines) + "\n"
 
@@ -65,20 +105,22 @@ class StepResult:
 
 
 class Course:
-    """A course directory at ``root``."""
+    """A course directory at ``root``; its gradebook is ``db_url`` or the one its config names."""
 
-    def __init__(self, root):
+    def __init__(self, root, db_url: str | None = None, cell_timeout: int = CELL_TIMEOUT_SECONDS):
         self.root = Path(root).resolve()
         if not (self.root / "nbgrader_config.py").is_file():
             raise CourseError(f"{self.root} is not a course directory (no nbgrader_config.py): "
                               "create it with `rl-course-grade setup`")
-        self.db_url = f"sqlite:///{self.root / 'gradebook.db'}"
+        self.db_url = db_url or configured_db_url(self.root)
+        self.cell_timeout = int(cell_timeout)
 
     @classmethod
-    def create(cls, root, notebooks: Path = NOTEBOOKS) -> "Course":
+    def create(cls, root, notebooks: Path = NOTEBOOKS, db_url: str | None = None) -> "Course":
         """Set up ``root`` with every assignment under ``notebooks`` and an empty gradebook.
 
-        Running it again refreshes the source notebooks and keeps the gradebook.
+        Running it again refreshes the source notebooks and keeps the gradebook. ``db_url``
+        (SQLAlchemy URL, e.g. ``postgresql+psycopg://user@host/db``) replaces the sqlite file.
         """
         root = Path(root).resolve()
         assignments = sorted(p.name for p in Path(notebooks).iterdir() if any(p.glob("*.ipynb")))
@@ -89,8 +131,8 @@ class Course:
             target.mkdir(parents=True, exist_ok=True)
             for notebook in sorted((Path(notebooks) / name).glob("*.ipynb")):
                 shutil.copy2(notebook, target / notebook.name)
-        (root / "nbgrader_config.py").write_text(_config_file(root), encoding="utf-8")
-        course = cls(root)
+        (root / "nbgrader_config.py").write_text(_config_file(root, db_url), encoding="utf-8")
+        course = cls(root, db_url)
         with _venv_on_path(), course.gradebook() as gradebook:
             for name in assignments:
                 gradebook.update_or_create_assignment(name)
@@ -98,16 +140,34 @@ class Course:
 
     @contextmanager
     def gradebook(self):
-        with _venv_on_path():
-            gradebook = Gradebook(self.db_url, course_id=COURSE_ID)
+        """nbgrader's Gradebook on this course's database; a database that cannot be opened
+        gives a CourseError that says so."""
+        try:
+            with _venv_on_path():
+                gradebook = Gradebook(self.db_url, course_id=COURSE_ID)
+        except Exception as error:  # SQLAlchemy and alembic raise many kinds
+            raise CourseError(f"cannot open the gradebook {_safe_url(self.db_url)}: "
+                              f"{str(error).splitlines()[0] if str(error) else type(error).__name__}"
+                              ) from error
         try:
             yield gradebook
         finally:
             gradebook.close()
 
+    def settings(self) -> dict:
+        return settings(self.root, self.db_url, self.cell_timeout)
+
     def api(self) -> NbGraderAPI:
-        config = Config(settings(self.root))
+        config = Config(self.settings())
         return NbGraderAPI(coursedir=CourseDirectory(config=config), config=config)
+
+    def notebook_name(self, assignment: str) -> str:
+        """File name of the assignment's (single) source notebook."""
+        self._check_assignment(assignment)
+        notebooks = sorted((self.root / "source" / assignment).glob("*.ipynb"))
+        if len(notebooks) != 1:
+            raise CourseError(f"{assignment}: expected one source notebook, found {len(notebooks)}")
+        return notebooks[0].name
 
     @property
     def assignments(self) -> list[str]:
@@ -146,7 +206,7 @@ class Course:
             result = self.api().generate_feedback(assignment, student, force=True)
         return StepResult(bool(result["success"]), result.get("error") or "", result.get("log") or "")
 
-    def export_csv(self, path) -> Path:
+    def export_nbgrader_csv(self, path) -> Path:
         """nbgrader's CSV export of every grade in the gradebook."""
         path = Path(path).resolve()
         with self.gradebook() as gradebook:
@@ -162,3 +222,8 @@ class Course:
                 return {}
             return {grade.name: float(grade.score) for notebook in submission.notebooks
                     for grade in notebook.grades}
+
+
+def _safe_url(url: str) -> str:
+    """A database URL without its password, for messages."""
+    return re.sub(r"://([^:/@]+):[^@]*@", r"://\1:***@", url)

@@ -1,0 +1,292 @@
+"""Grade a whole class: N worker processes, one writer of the gradebook, resumable.
+
+Design:
+- Each worker (``autograder.worker``) is a long-lived process with a scratch course directory
+  of its own (sources, sqlite gradebook), where nbgrader autogrades one submission at a time.
+  Workers share no database and no file, so sqlite's single-writer locking never comes into
+  play and a worker killed at any moment leaves nothing behind that matters.
+- This process alone writes the class's gradebook (sqlite or PostgreSQL): each result is one
+  transaction holding the cell grades and the status row (``autograder.recording``).
+- Each submission has a fingerprint (its bytes, the source notebook, the cell time limit); a
+  submission whose fingerprint is already in the status table is not graded again, so a re-run
+  is idempotent and a killed run resumes where it stopped.
+- A submission gets ``submission_timeout`` seconds of wall time in all; past that its worker is
+  killed with every process the submission started, and a fresh worker takes over.
+"""
+import fcntl
+import hashlib
+import json
+import os
+import queue
+import select
+import shutil
+import signal
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from nbgrader.api import MissingEntry
+
+from autograder import status as statuses
+from autograder.course import CourseError
+from autograder.processes import kill_marked
+from autograder.progress import Progress, summary_table
+from autograder.recording import record
+from autograder.submissions import STUDENT_ID, collect
+
+SUBMISSION_TIMEOUT_SECONDS = 900  # wall time for all cells of one submission together
+WORKER_START_SECONDS = 300
+
+
+class WorkerError(RuntimeError):
+    """A worker could not start: the message is the worker's."""
+
+
+def fingerprint(content: bytes, source: bytes, cell_timeout: int) -> str:
+    """What a grade depends on: the submission, the source notebook, the time limit."""
+    digest = hashlib.sha256()
+    for part in (content, source, str(cell_timeout).encode()):
+        digest.update(hashlib.sha256(part).digest())
+    return digest.hexdigest()
+
+
+class WorkerProcess:
+    """One ``autograder.worker`` subprocess, driven over its stdin and stdout."""
+
+    def __init__(self, course, assignment: str, scratch: Path, job_prefix: str):
+        self.course, self.assignment, self.scratch = course, assignment, scratch
+        self.job_prefix = job_prefix
+        self.process = None
+
+    def start(self) -> None:
+        self.scratch.parent.mkdir(parents=True, exist_ok=True)
+        log = open(self.scratch.with_suffix(".log"), "ab")
+        env = {**os.environ, "PATH": str(Path(sys.executable).parent) + os.pathsep + os.environ.get("PATH", "")}
+        self.process = subprocess.Popen(
+            [sys.executable, "-m", "autograder.worker", str(self.course.root), str(self.scratch),
+             self.assignment, str(self.course.cell_timeout), self.job_prefix],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=log, env=env,
+            start_new_session=True, text=True, bufsize=1)
+        log.close()
+        reply = self._read(WORKER_START_SECONDS)
+        if not reply or not reply.get("ready"):
+            self.kill()
+            why = reply.get("error") if reply else f"no answer (see {self.scratch.with_suffix('.log')})"
+            raise WorkerError(f"a grading worker could not start: {why}")
+
+    def _read(self, timeout: float) -> dict | None:
+        """The worker's next JSON line, or None if it died or took longer than ``timeout``."""
+        ready, _, _ = select.select([self.process.stdout], [], [], max(0.0, timeout))
+        if not ready:
+            return None
+        line = self.process.stdout.readline()
+        return json.loads(line) if line else None
+
+    def grade(self, student: str, timeout: float) -> dict:
+        """The worker's result for ``student``; a result that says why if it died or hung."""
+        self.process.stdin.write(student + "\n")
+        self.process.stdin.flush()
+        result = self._read(timeout)
+        if result is not None:
+            return result
+        alive = self.process.poll() is None
+        self.kill()
+        if alive:
+            reason = (f"timed out: grading took longer than {timeout:g} s in all, so it was stopped "
+                      "(e.g. a loop that ignores the interrupt sent at the per-cell time limit)")
+        else:
+            reason = (f"the grading process died (exit status {self.process.returncode}), "
+                      "e.g. the notebook used up the memory")
+        return {"student": student, "status": statuses.NOT_GRADED, "reason": reason,
+                "notes": [], "grades": {}}
+
+    def kill(self) -> None:
+        """End the worker and every process of its jobs (kernels, what student code started)."""
+        if self.process is None:
+            return
+        try:
+            os.killpg(self.process.pid, signal.SIGKILL)
+        except OSError:
+            pass
+        self.process.wait()
+        kill_marked(f"{self.job_prefix}:{self.process.pid}:")
+        self.process = None
+
+    def close(self) -> None:
+        """Let the worker finish (end of its input), then make sure nothing is left."""
+        if self.process is None:
+            return
+        self.process.stdin.close()
+        try:
+            self.process.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            pass
+        self.kill()
+
+
+@dataclass
+class ClassReport:
+    """What a run did: the summary rows and counts."""
+
+    rows: list = field(default_factory=list)
+    graded: int = 0
+    failed: int = 0
+    skipped: int = 0
+    elapsed: float = 0.0
+
+    def table(self) -> str:
+        return summary_table(self.rows, self.elapsed, self.skipped)
+
+
+class _Lock:
+    """One grading run per course and assignment at a time (released even on kill -9)."""
+
+    def __init__(self, path: Path):
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self.handle = open(path, "w")
+        try:
+            fcntl.flock(self.handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            self.handle.close()
+            raise CourseError(f"another grading run of this assignment is going on ({path})") from None
+
+    def release(self) -> None:
+        self.handle.close()
+
+
+def _job_prefix(course, assignment: str) -> str:
+    return hashlib.sha1(f"{course.root}:{assignment}".encode()).hexdigest()[:16]
+
+
+def _todo(course, assignment, students, source, force) -> tuple[dict, int]:
+    """student -> fingerprint of those to grade now, and how many are unchanged."""
+    with course.gradebook() as gradebook:
+        statuses.ensure_table(gradebook.db)
+        known = statuses.read(gradebook.db, assignment)
+    notebook = course.notebook_name(assignment)
+    todo, skipped = {}, 0
+    for student in students:
+        content = (course.root / "submitted" / student / assignment / notebook).read_bytes()
+        mark = fingerprint(content, source, course.cell_timeout)
+        previous = known.get((assignment, student))
+        if not force and previous is not None and previous.fingerprint == mark:
+            skipped += 1
+        else:
+            todo[student] = mark
+    return todo, skipped
+
+
+def _run_pool(course, assignment, todo: dict, workers: int, timeout: float, on_result) -> None:
+    """Grade ``todo`` with ``workers`` worker processes; ``on_result`` runs in this thread."""
+    base = course.root / ".grading" / assignment
+    prefix = _job_prefix(course, assignment)
+    jobs, results = queue.Queue(), queue.Queue()
+    for student in todo:
+        jobs.put(student)
+    stop = threading.Event()
+
+    def slot(index: int) -> None:
+        worker = None
+        try:
+            while not stop.is_set():
+                try:
+                    student = jobs.get_nowait()
+                except queue.Empty:
+                    break
+                if worker is None:
+                    worker = WorkerProcess(course, assignment, base / f"worker-{index}", prefix)
+                    worker.start()
+                result = worker.grade(student, timeout)
+                if worker.process is None:  # killed: the next submission gets a new worker
+                    worker = None
+                results.put(result)
+        except BaseException as error:  # noqa: BLE001  reported by the main thread
+            results.put(error)
+        finally:
+            if worker is not None:
+                worker.close()
+
+    threads = [threading.Thread(target=slot, args=(i,), daemon=True) for i in range(workers)]
+    for thread in threads:
+        thread.start()
+    try:
+        for _ in range(len(todo)):
+            item = results.get()
+            if isinstance(item, BaseException):
+                raise CourseError(str(item)) from item
+            on_result(item)
+    finally:
+        stop.set()
+        for thread in threads:
+            thread.join(timeout=60)
+        kill_marked(prefix)
+
+
+def _summary_rows(course, assignment, students) -> list[tuple]:
+    with course.gradebook() as gradebook:
+        known = statuses.read(gradebook.db, assignment)
+        max_score = gradebook.find_assignment(assignment).max_score
+        rows = []
+        for student in sorted(students):
+            row = known.get((assignment, student))
+            if row is None:
+                continue
+            try:
+                score = gradebook.find_submission(assignment, student).score
+            except MissingEntry:
+                score = None
+            rows.append((student, row.status, score, max_score, row.reason or row.notes))
+    return rows
+
+
+def grade_class(course, assignment: str, folder, workers: int | None = None, force: bool = False,
+                submission_timeout: float = SUBMISSION_TIMEOUT_SECONDS, stream=None) -> ClassReport:
+    """Collect every submission in ``folder`` and grade those not graded yet in this form.
+
+    Args:
+        course: the ``Course``.
+        assignment: the assignment's name.
+        folder: submissions in nbgrader's layout or a flat ``<student>.ipynb`` / ``.zip`` export.
+        workers: worker processes (default: the number of cores).
+        force: grade every submission again, changed or not.
+        submission_timeout: wall-time limit of one submission, in seconds.
+        stream: where the progress line goes (default: stderr).
+    """
+    start = time.monotonic()
+    notebook = course.notebook_name(assignment)
+    workers = max(1, int(workers or os.cpu_count() or 1))
+    lock = _Lock(course.root / ".grading" / f"{assignment}.lock")
+    try:
+        kill_marked(_job_prefix(course, assignment))  # left over by a run killed with -9
+        shutil.rmtree(course.root / ".grading" / assignment, ignore_errors=True)
+        collected = collect(folder, course.root, assignment, notebook)
+        source = (course.root / "source" / assignment / notebook).read_bytes()
+        todo, skipped = _todo(course, assignment, collected.students, source, force)
+        unreadable = {s: why for s, why in collected.problems.items() if STUDENT_ID.match(s)}
+        progress = Progress(len(todo) + len(unreadable), min(workers, max(1, len(todo))), stream)
+        report = ClassReport(skipped=skipped)
+
+        def on_result(result: dict, mark: str | None = None) -> None:
+            record(course, assignment, result, mark or todo[result["student"]])
+            ok = result["status"] == statuses.GRADED
+            report.graded += ok
+            report.failed += not ok
+            progress.update(result["student"], ok, result.get("reason") or result["status"])
+
+        for student, why in sorted(unreadable.items()):
+            on_result({"student": student, "status": statuses.NOT_GRADED, "reason": why,
+                       "notes": [], "grades": {}}, fingerprint(why.encode(), source, course.cell_timeout))
+        if todo:
+            _run_pool(course, assignment, todo, min(workers, len(todo)), submission_timeout, on_result)
+        progress.close()
+        report.rows = _summary_rows(course, assignment, set(collected.students) | set(unreadable))
+        report.rows += [(s, "not collected", None, None, why)
+                        for s, why in sorted(collected.problems.items()) if s not in unreadable]
+        report.elapsed = time.monotonic() - start
+        return report
+    finally:
+        lock.release()
+

@@ -1,0 +1,62 @@
+"""Turn what nbgrader did with one submission into a status, a reason and notes, in words."""
+import json
+from pathlib import Path
+
+TIMEOUT_ENAME = "CellTimeoutError"
+KERNEL_DIED = ("DeadKernelError", "Kernel died")
+
+
+def _cell_name(cell, index: int) -> str:
+    return cell.get("metadata", {}).get("nbgrader", {}).get("grade_id") or f"cell {index + 1}"
+
+
+def _text(output: dict) -> str:
+    text = output.get("text", "")
+    return "".join(text) if isinstance(text, list) else text
+
+
+def notes_from_notebook(path: Path, cell_timeout: int) -> list[str]:
+    """Facts about a graded notebook: cells stopped at the time limit, outputs cut, exits."""
+    try:
+        notebook = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return []
+    stopped, exited, cut = [], [], []
+    for index, cell in enumerate(notebook.get("cells", [])):
+        for output in cell.get("outputs", []):
+            if output.get("output_type") == "error" and output.get("ename") == TIMEOUT_ENAME:
+                stopped.append(_cell_name(cell, index))
+            elif output.get("output_type") == "error" and output.get("ename") == "SystemExit":
+                exited.append(_cell_name(cell, index))
+            elif output.get("output_type") == "stream" and "more characters cut ..." in _text(output):
+                cut.append(_cell_name(cell, index))
+    notes = []
+    if stopped:
+        notes.append(f"stopped at the {cell_timeout} s time limit: {', '.join(stopped)}")
+    if exited:
+        notes.append(f"called sys.exit(), which stops only that cell: {', '.join(exited)}")
+    if cut:
+        notes.append(f"output cut to its first characters: {', '.join(sorted(set(cut)))}")
+    return notes
+
+
+def reason_of_failure(error: str, log: str) -> str:
+    """Why nbgrader could not grade a submission, from its error and log."""
+    text = f"{error}\n{log}"
+    if any(marker in text for marker in KERNEL_DIED):
+        return ("kernel died: the Python process running the notebook ended during grading "
+                "(os._exit(), a crash, or running out of memory)")
+    if "CellTimeoutError" in text or "Timeout waiting for" in text:
+        return ("timed out: a cell kept running after its time limit and ignored the interrupt "
+                "(e.g. a loop that catches KeyboardInterrupt), so grading stopped")
+    lines = [line.strip() for line in (error or log).strip().splitlines() if line.strip()]
+    return f"nbgrader failed: {lines[-1]}" if lines else "nbgrader failed without saying why"
+
+
+def outcome_of(step, graded_notebook: Path, cell_timeout: int) -> dict:
+    """status, reason and extra notes of one nbgrader autograde step."""
+    if not step.success:
+        return {"status": "could not be graded", "reason": reason_of_failure(step.error, step.log),
+                "extra_notes": []}
+    return {"status": "graded", "reason": "",
+            "extra_notes": notes_from_notebook(graded_notebook, cell_timeout)}

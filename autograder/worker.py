@@ -1,0 +1,125 @@
+"""A grading worker: one process that autogrades submissions one at a time, in its own scratch
+course directory, and reports each result as one JSON line.
+
+    python -m autograder.worker COURSE_ROOT SCRATCH ASSIGNMENT CELL_TIMEOUT JOB_PREFIX
+
+It reads student ids, one per line, on stdin. The scratch directory is a course of its own (a
+copy of the sources, its own sqlite gradebook, made once with ``generate_assignment``), so
+workers never share a database or a file; the coordinator alone writes the class's gradebook.
+The kernel is started by nbgrader from the settings in ``autograder.course.settings``.
+"""
+import ctypes
+import json
+import os
+import shutil
+import signal
+import sys
+import time
+from pathlib import Path
+
+
+def _die_with_parent() -> None:
+    """Ask Linux to SIGKILL this worker when the coordinator dies (kill -9 included)."""
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+
+class Worker:
+    """Grades submissions of ``assignment`` from ``course_root/submitted`` in ``scratch``."""
+
+    def __init__(self, course_root: Path, scratch: Path, assignment: str, cell_timeout: int,
+                 job_prefix: str):
+        from autograder.course import Course
+        import nbformat
+        self.source_root, self.assignment, self.job_prefix = course_root, assignment, job_prefix
+        ready = scratch / "ready"
+        if not ready.exists():
+            if scratch.exists():
+                shutil.rmtree(scratch)
+            Course.create(scratch, notebooks=course_root / "source")
+        self.course = Course(scratch, cell_timeout=cell_timeout)
+        self.notebook = self.course.notebook_name(assignment)
+        if not ready.exists():
+            self.course.release(assignment)
+            ready.touch()
+        self.release = nbformat.read(scratch / "release" / assignment / self.notebook, as_version=4)
+        self.jobs = 0
+
+    def grade(self, student: str) -> dict:
+        """Inspect, then autograde, one student's submission; the result as plain data."""
+        from autograder.inspection import inspect_submission
+        from autograder.outcome import outcome_of
+        start = time.monotonic()
+        source = self.source_root / "submitted" / student / self.assignment
+        target = self.course.root / "submitted" / student / self.assignment
+        if target.exists():
+            shutil.rmtree(target)
+        shutil.copytree(source, target)
+        inspection = inspect_submission((target / self.notebook).read_bytes(), self.release,
+                                        self.assignment)
+        result = {"student": student, "notes": inspection.notes, "grades": {}}
+        if inspection.problem:
+            return {**result, "status": "could not be graded", "reason": inspection.problem,
+                    "seconds": time.monotonic() - start}
+        self.jobs += 1
+        job = f"{self.job_prefix}:{os.getpid()}:{self.jobs}"
+        os.environ["RL_COURSE_GRADING_JOB"] = job
+        try:
+            step = self.course.autograde(self.assignment, student)
+        finally:
+            from autograder.processes import kill_marked
+            kill_marked(job)
+            os.environ.pop("RL_COURSE_GRADING_JOB", None)
+        graded_dir = self.course.root / "autograded" / student / self.assignment
+        result.update(outcome_of(step, graded_dir / self.notebook, self.course.cell_timeout))
+        result["notes"] = inspection.notes + result.pop("extra_notes", [])
+        if result["status"] == "graded":
+            result["grades"] = self._grades(student)
+            result["autograded"] = str(graded_dir)
+        result["seconds"] = time.monotonic() - start
+        return result
+
+    def _grades(self, student: str) -> dict:
+        """What nbgrader recorded in the scratch gradebook for this submission."""
+        with self.course.gradebook() as gradebook:
+            submission = gradebook.find_submission(self.assignment, student)
+            return {"timestamp": submission.timestamp.isoformat() if submission.timestamp else None,
+                    "notebooks": {nb.name: {
+                        "late_penalty": nb.late_submission_penalty,
+                        "grades": {g.name: [g.auto_score, bool(g.needs_manual_grade)] for g in nb.grades},
+                        "comments": {c.name: c.auto_comment for c in nb.comments}}
+                        for nb in submission.notebooks}}
+
+
+def main(argv) -> int:
+    _die_with_parent()
+    out = os.fdopen(os.dup(1), "w", encoding="utf-8")  # results only; everything else to stderr
+    os.dup2(2, 1)
+    sys.stdout = sys.stderr
+    course_root, scratch, assignment, cell_timeout, job_prefix = argv
+    try:
+        worker = Worker(Path(course_root), Path(scratch), assignment, int(cell_timeout), job_prefix)
+    except Exception as error:  # reported to the coordinator, which stops with the message
+        out.write(json.dumps({"ready": False, "error": f"{type(error).__name__}: {error}"}) + "\n")
+        out.flush()
+        return 1
+    out.write(json.dumps({"ready": True}) + "\n")
+    out.flush()
+    for line in sys.stdin:
+        student = line.strip()
+        if not student:
+            continue
+        try:
+            result = worker.grade(student)
+        except Exception as error:  # one submission's failure must not end the worker
+            result = {"student": student, "status": "could not be graded", "notes": [], "grades": {},
+                      "reason": f"internal error of the grader: {type(error).__name__}: {error}"}
+        out.write(json.dumps(result) + "\n")
+        out.flush()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,117 @@
+"""Grading speed on a synthetic class of the bandits assignment (ch02_bandits).
+
+    python benchmarks/bench_grading.py [--students 200]
+
+The class mixes reference answers, every planted bug of ``tests/submissions/ch02_bandits.py``,
+blank releases and broken files (invalid JSON, graded cells deleted). It is graded three times,
+each in a fresh course directory: by plain serial ``nbgrader autograde`` (the baseline), then by
+``rl-course-grade grade`` with 1 and with 2 workers. It prints wall times, seconds per
+submission, the speed-up over the baseline, and whether every cell grade is identical.
+"""
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO))
+
+import nbformat  # noqa: E402
+
+from autograder import cli  # noqa: E402
+from autograder.course import Course  # noqa: E402
+from autograder.notebooks import all_assignments  # noqa: E402
+from autograder.submissions import collect  # noqa: E402
+from tests.grading import planted, submission  # noqa: E402
+
+NAME = "ch02_bandits"
+
+
+def synthetic_class(release, size: int) -> dict:
+    """student -> notebook (or bytes for a broken file): a mix in a fixed rotation."""
+    assignment = {a.name: a for a in all_assignments()}[NAME]
+    bugs, _ = planted(assignment)
+    kinds = ["reference", "blank", "broken-json", "deleted"] + [f"bug-{b}" for b in bugs]
+    students = {}
+    for i in range(size):
+        kind = kinds[i % len(kinds)]
+        if kind == "reference":
+            notebook = submission(assignment, release)
+        elif kind == "blank":
+            notebook = submission(assignment, release, blank=True)
+        elif kind == "broken-json":
+            notebook = b'{"cells": [ {"cell_type": "code", '
+        elif kind == "deleted":
+            notebook = submission(assignment, release)
+            notebook.cells = [c for c in notebook.cells if not c.metadata.get("nbgrader", {}).get("grade")]
+        else:
+            notebook = submission(assignment, release, bugs[kind[4:]][1])
+        students[f"s{i:03d}-{kind}"] = notebook
+    return students
+
+
+def new_course(root: Path) -> Path:
+    with open(os.devnull, "w") as quiet:
+        stdout, sys.stdout = sys.stdout, quiet
+        try:
+            assert cli.main(["setup", str(root)]) == 0 and cli.main(["release", str(root), NAME]) == 0
+        finally:
+            sys.stdout = stdout
+    return root
+
+
+def scores(root: Path, students) -> dict:
+    """student -> cell scores; a submission with no grades (refused as broken) counts as all 0,
+    which is what plain nbgrader records for it."""
+    course = Course(root)
+    graded = {s: course.cell_scores(NAME, s) for s in students}
+    cells = next((set(v) for v in graded.values() if v), set())
+    return {s: v or dict.fromkeys(cells, 0.0) for s, v in graded.items()}
+
+
+def timed(command, cwd=None) -> float:
+    env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
+    start = time.monotonic()
+    subprocess.run(command, cwd=cwd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return time.monotonic() - start
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--students", type=int, default=200)
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as scratch:
+        scratch = Path(scratch)
+        first = new_course(scratch / "baseline")
+        release = nbformat.read(first / "release" / NAME / f"{NAME}.ipynb", as_version=4)
+        students = synthetic_class(release, args.students)
+        folder = scratch / "export"
+        folder.mkdir()
+        for student, notebook in students.items():
+            path = folder / f"{student}.ipynb"
+            path.write_bytes(notebook) if isinstance(notebook, bytes) else nbformat.write(notebook, path)
+        collect(folder, first, NAME, f"{NAME}.ipynb")
+        results = {"nbgrader autograde (serial)": (timed(
+            [sys.executable, "-m", "nbgrader", "autograde", NAME, "--create"], cwd=first), first)}
+        for workers in (1, 2):
+            root = new_course(scratch / f"workers-{workers}")
+            seconds = timed([sys.executable, "-m", "autograder", "grade", str(root), NAME,
+                             str(folder), "--workers", str(workers)])
+            results[f"rl-course-grade --workers {workers}"] = (seconds, root)
+        baseline_seconds = results["nbgrader autograde (serial)"][0]
+        baseline = scores(first, students)
+        print(f"{len(students)} submissions of {NAME} on {os.cpu_count()} cores")
+        print(f"{'run':32} {'wall s':>8} {'s/submission':>13} {'speed-up':>9}  grades")
+        for label, (seconds, root) in results.items():
+            same = "baseline" if root == first else (
+                "identical" if scores(root, students) == baseline else "DIFFERENT")
+            print(f"{label:32} {seconds:8.1f} {seconds / len(students):13.2f} "
+                  f"{baseline_seconds / seconds:8.2f}x  {same}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
