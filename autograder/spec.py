@@ -6,6 +6,7 @@ student's cell and its body into the nbgrader solution region. Expected values i
 computed by the reference code when the notebook is generated (``expected``), so the notebook
 and ``solutions`` cannot drift apart silently: a test regenerates the notebooks and compares.
 """
+import textwrap
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -15,6 +16,19 @@ class Markdown:
     """Text for the student (MyST/Markdown, math in $...$)."""
 
     text: str
+
+
+HOW_TO_WORK = """\
+Fill in every cell that says `# YOUR CODE HERE` (delete the `raise NotImplementedError()`
+line) and run the test cell below it: a passing test prints nothing, a failing one says
+what it tried, what it expected and what it got. When grading, hidden tests check the
+same ideas on other inputs."""
+
+
+def introduction(title: str, particulars: str) -> Markdown:
+    """The first cell of an exercise notebook: its title, how to work in it, then what is
+    particular to the chapter (conventions, shapes)."""
+    return Markdown(f"# {title}\n\n{HOW_TO_WORK}\n\n{textwrap.dedent(particulars).strip()}")
 
 
 @dataclass(frozen=True)

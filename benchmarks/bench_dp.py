@@ -24,16 +24,6 @@ from solutions import dp
 GAMMA, THETA, SEED = 0.9, 1e-8, 0
 
 
-def best_of(function, repeats):
-    """The shortest of ``repeats`` wall-clock times of ``function()``, in seconds."""
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        function()
-        times.append(time.perf_counter() - start)
-    return min(times)
-
-
 def loop_sweep(mdp, v):
     """One value-iteration sweep written state by state, as the pseudo-code reads."""
     next_states, probs = mdp.P.next_states, mdp.P.probs
@@ -83,7 +73,7 @@ def torch_csr_matvec_timer(mdp, v, repeats):
                                          torch.tensor(mdp.P.probs.reshape(-1)),
                                          size=(n_rows, mdp.n_states))
     vector = torch.from_numpy(v)
-    return best_of(lambda: matrix @ vector, repeats)
+    return dp.best_time(lambda: matrix @ vector, repeats)
 
 
 def main(argv=None):
@@ -104,14 +94,14 @@ def main(argv=None):
           f"({nnz:,} non-zeros, sparse layout), gamma = {GAMMA}, theta = {THETA}, seed {SEED}")
 
     v_star, _, n_sweeps = dp.value_iteration(mdp, theta=THETA)
-    t_reference = best_of(lambda: dp.value_iteration(mdp, theta=THETA), args.repeats)
+    t_reference = dp.best_time(lambda: dp.value_iteration(mdp, theta=THETA), args.repeats)
     print(f"reference value iteration: {n_sweeps} sweeps, {t_reference:.2f} s "
           f"({t_reference / n_sweeps * 1e3:.1f} ms per sweep, incl. policy extraction)")
 
     v = np.zeros(mdp.n_states)
     check = loop_sweep(mdp, v)
     assert np.allclose(check, dp.q_from_v(mdp, v).max(axis=1))
-    t_loop_sweep = best_of(lambda: loop_sweep(mdp, v_star), args.loop_sweeps)
+    t_loop_sweep = dp.best_time(lambda: loop_sweep(mdp, v_star), args.loop_sweeps)
     t_loop = t_loop_sweep * n_sweeps
     print(f"per-state Python loop: {t_loop_sweep * 1e3:.0f} ms per sweep (best of {args.loop_sweeps} "
           f"sweeps, extrapolated to {n_sweeps} sweeps: {t_loop:.1f} s)")
@@ -121,9 +111,9 @@ def main(argv=None):
     print(f"plain Python loops over s, a, s' (no numpy): timed on {subset} states, extrapolated to "
           f"{mdp.n_states} states x {n_sweeps} sweeps: {t_pure:.0f} s, {t_pure / t_reference:.0f}x the reference")
 
-    t_sweep = best_of(lambda: np.abs(dp.q_from_v(mdp, v_star).max(axis=1) - v_star).max(), 10)
+    t_sweep = dp.best_time(lambda: np.abs(dp.q_from_v(mdp, v_star).max(axis=1) - v_star).max(), 10)
     data, indices, row_starts = csr_of(mdp)
-    t_numpy_csr = best_of(lambda: numpy_csr_matvec(data, indices, row_starts, v_star), 10)
+    t_numpy_csr = dp.best_time(lambda: numpy_csr_matvec(data, indices, row_starts, v_star), 10)
     t_torch_csr = torch_csr_matvec_timer(mdp, v_star, 10)
     print(f"one reference sweep (backup, max, change): {t_sweep * 1e3:.1f} ms")
     print(f"one sparse matrix-vector product, {nnz:,} non-zeros (no scipy here):")

@@ -3,7 +3,7 @@ import gymnasium as gym
 import numpy as np
 
 import rlcourse  # noqa: F401  (registers the environments)
-from autograder.spec import Assignment, Code, Exercise, Given, Markdown, Test
+from autograder.spec import Assignment, Code, Exercise, Given, Markdown, Test, introduction
 from solutions import intro
 
 
@@ -32,14 +32,7 @@ def _mc_discounted():
 
 
 ASSIGNMENT = Assignment("ch01_intro", [
-    Markdown("""
-        # Chapter 1 exercises: interaction, returns and values
-
-        Fill in every cell that says `# YOUR CODE HERE` (delete the `raise NotImplementedError()`
-        line). Run each test cell after its exercise: a test that passes prints nothing; one that
-        fails says what it tried, what it expected and what it got. When grading, further hidden
-        tests check the same ideas on other inputs.
-
+    introduction("Chapter 1 exercises: interaction, returns and values", """
         Use only the random generator `rng` that you are given, never `np.random.seed` or numpy's
         global random functions: the same seed must give the same numbers.
     """),

@@ -1,7 +1,7 @@
 """Chapter 2 exercises: estimates, action selection, Bayesian and gradient bandits, the runner."""
 import numpy as np
 
-from autograder.spec import Assignment, Code, Exercise, Given, Markdown, Test
+from autograder.spec import Assignment, Code, Exercise, Given, Markdown, Test, introduction
 from rlcourse.envs import GaussianBandits
 from solutions import bandits as ref
 
@@ -66,14 +66,7 @@ def _testbed_statistics():
 
 
 ASSIGNMENT = Assignment("ch02_bandits", [
-    Markdown("""
-        # Chapter 2 exercises: multi-armed bandits
-
-        Fill in every cell that says `# YOUR CODE HERE` (delete the `raise NotImplementedError()`
-        line) and run the test cell below it: a passing test prints nothing, a failing one says
-        what it tried, what it expected and what it got. When grading, hidden tests check the
-        same ideas on other inputs.
-
+    introduction("Chapter 2 exercises: multi-armed bandits", """
         Every function works on one bandit, with values of shape `(k,)`, **and** on a batch of
         independent runs at once, shape `(n_runs, k)`: the last axis is always the arms. Numpy
         operations along `axis=-1` give you both for free. Draw random numbers only from the

@@ -3,7 +3,7 @@ import gymnasium as gym
 import numpy as np
 
 import rlcourse  # noqa: F401  (registers the environments)
-from autograder.spec import Assignment, Code, Exercise, Given, Markdown, Test
+from autograder.spec import Assignment, Code, Exercise, Given, Markdown, Test, introduction
 from rlcourse.envs.tabular import FiniteMDP, from_toy_text
 from solutions import dp
 
@@ -102,14 +102,7 @@ def _check_greedy(policy: str, what: str) -> str:
 
 
 ASSIGNMENT = Assignment("ch03_dp", [
-    Markdown(r"""
-        # Chapter 3 exercises: dynamic programming
-
-        Fill in every cell that says `# YOUR CODE HERE` (delete the `raise NotImplementedError()`
-        line) and run the test cell below it: a passing test prints nothing, a failing one says
-        what it tried, what it expected and what it got. When grading, hidden tests check the
-        same ideas on other inputs.
-
+    introduction("Chapter 3 exercises: dynamic programming", r"""
         A finite MDP is a `FiniteMDP` with four fields: `P` of shape `(S, A, S)` with
         `P[s, a, s2]` $= P(s' \mid s, a)$, `R` of shape `(S, A)` with `R[s, a]` $= R(s, a)$,
         a boolean `terminal` of shape `(S,)` and `gamma`. `mdp.P @ v` is the array of

@@ -5,7 +5,7 @@ import gymnasium as gym
 import numpy as np
 
 import rlcourse  # noqa: F401  (registers the environments)
-from autograder.spec import Assignment, Code, Exercise, Given, Markdown, Test
+from autograder.spec import Assignment, Code, Exercise, Given, Markdown, Test, introduction
 from solutions import intro, mc_td, td_control as ref
 
 RANDOM_WALK_INIT = [0.0, 0.5, 0.5, 0.5, 0.5, 0.5, 0.0]
@@ -111,14 +111,7 @@ def _max_bias_rates():
 
 
 ASSIGNMENT = Assignment("ch04_td", [
-    Markdown("""
-        # Chapter 4 exercises: Monte Carlo and temporal-difference learning
-
-        Fill in every cell that says `# YOUR CODE HERE` (delete the `raise NotImplementedError()`
-        line). Run each test cell after its exercise: a test that passes prints nothing; one that
-        fails says what it tried, what it expected and what it got. When grading, further hidden
-        tests check the same ideas on other inputs.
-
+    introduction("Chapter 4 exercises: Monte Carlo and temporal-difference learning", """
         Use only the random generator `rng` that you are given, never `np.random.seed` or numpy's
         global random functions. Environments are used through gymnasium's `reset` and `step`;
         an episode ends when `terminated` or `truncated` is true, and only `terminated` means the
