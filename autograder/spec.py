@@ -67,6 +67,8 @@ class Test:
     returns (computed by the reference solutions when the notebook is generated).
     """
 
+    __test__ = False  # a cell specification, not a pytest test class
+
     grade_id: str
     points: float
     visible: str
