@@ -28,13 +28,14 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from nbgrader.api import MissingEntry
+import sqlalchemy
+from nbgrader.api import SubmittedAssignment
 
 from autograder import status as statuses
 from autograder.course import CourseError
 from autograder.processes import kill_marked
 from autograder.progress import Progress, summary_table
-from autograder.recording import record
+from autograder.recording import recorder
 from autograder.submissions import STUDENT_ID, collect
 
 SUBMISSION_TIMEOUT_SECONDS = 900  # wall time for all cells of one submission together
@@ -161,11 +162,8 @@ def _job_prefix(course, assignment: str) -> str:
     return hashlib.sha1(f"{course.root}:{assignment}".encode()).hexdigest()[:16]
 
 
-def _todo(course, assignment, students, source, force) -> tuple[dict, int]:
+def _todo(course, assignment, known, students, source, force) -> tuple[dict, int]:
     """student -> fingerprint of those to grade now, and how many are unchanged."""
-    with course.gradebook() as gradebook:
-        statuses.ensure_table(gradebook.db)
-        known = statuses.read(gradebook.db, assignment)
     notebook = course.notebook_name(assignment)
     todo, skipped = {}, 0
     for student in students:
@@ -225,21 +223,17 @@ def _run_pool(course, assignment, todo: dict, workers: int, timeout: float, on_r
         kill_marked(prefix)
 
 
-def _summary_rows(course, assignment, students) -> list[tuple]:
-    with course.gradebook() as gradebook:
-        known = statuses.read(gradebook.db, assignment)
-        max_score = gradebook.find_assignment(assignment).max_score
-        rows = []
-        for student in sorted(students):
-            row = known.get((assignment, student))
-            if row is None:
-                continue
-            try:
-                score = gradebook.find_submission(assignment, student).score
-            except MissingEntry:
-                score = None
-            rows.append((student, row.status, score, max_score, row.reason or row.notes))
-    return rows
+def _summary_rows(writer, students) -> list[tuple]:
+    """(student, status, score, max score, reason or notes) of each student with a status."""
+    session, assignment = writer.session, writer.assignment
+    known = statuses.read(session, assignment)
+    max_score = writer.gradebook.find_assignment(assignment).max_score
+    scores = dict(session.execute(
+        sqlalchemy.select(SubmittedAssignment.student_id, SubmittedAssignment.score)
+        .where(SubmittedAssignment.assignment_id == writer.assignment_id)).all())
+    session.commit()
+    return [(student, row.status, scores.get(student), max_score, row.reason or row.notes)
+            for student in sorted(students) if (row := known.get((assignment, student)))]
 
 
 def grade_class(course, assignment: str, folder, workers: int | None = None, force: bool = False,
@@ -264,29 +258,40 @@ def grade_class(course, assignment: str, folder, workers: int | None = None, for
         shutil.rmtree(course.root / ".grading" / assignment, ignore_errors=True)
         collected = collect(folder, course.root, assignment, notebook)
         source = (course.root / "source" / assignment / notebook).read_bytes()
-        todo, skipped = _todo(course, assignment, collected.students, source, force)
-        unreadable = {s: why for s, why in collected.problems.items() if STUDENT_ID.match(s)}
-        progress = Progress(len(todo) + len(unreadable), min(workers, max(1, len(todo))), stream)
-        report = ClassReport(skipped=skipped)
-
-        def on_result(result: dict, mark: str | None = None) -> None:
-            record(course, assignment, result, mark or todo[result["student"]])
-            ok = result["status"] == statuses.GRADED
-            report.graded += ok
-            report.failed += not ok
-            progress.update(result["student"], ok, result.get("reason") or result["status"])
-
-        for student, why in sorted(unreadable.items()):
-            on_result({"student": student, "status": statuses.NOT_GRADED, "reason": why,
-                       "notes": [], "grades": {}}, fingerprint(why.encode(), source, course.cell_timeout))
-        if todo:
-            _run_pool(course, assignment, todo, min(workers, len(todo)), submission_timeout, on_result)
-        progress.close()
-        report.rows = _summary_rows(course, assignment, set(collected.students) | set(unreadable))
+        with recorder(course, assignment) as writer:
+            report = _grade_collected(writer, collected, source, workers, force,
+                                      submission_timeout, stream)
         report.rows += [(s, "not collected", None, None, why)
-                        for s, why in sorted(collected.problems.items()) if s not in unreadable]
+                        for s, why in sorted(collected.problems.items()) if not STUDENT_ID.match(s)]
         report.elapsed = time.monotonic() - start
         return report
     finally:
         lock.release()
 
+
+def _grade_collected(writer, collected, source: bytes, workers: int, force: bool,
+                     submission_timeout: float, stream) -> ClassReport:
+    """Grade the collected submissions not graded yet; record each result as it comes."""
+    course, assignment = writer.course, writer.assignment
+    todo, skipped = _todo(course, assignment, statuses.read(writer.session, assignment),
+                          collected.students, source, force)
+    writer.session.commit()  # end the read: no transaction stays open while workers grade
+    unreadable = {s: why for s, why in collected.problems.items() if STUDENT_ID.match(s)}
+    progress = Progress(len(todo) + len(unreadable), min(workers, max(1, len(todo))), stream)
+    report = ClassReport(skipped=skipped)
+
+    def on_result(result: dict, mark: str | None = None) -> None:
+        writer.record(result, mark or todo[result["student"]])
+        ok = result["status"] == statuses.GRADED
+        report.graded += ok
+        report.failed += not ok
+        progress.update(result["student"], ok, result.get("reason") or result["status"])
+
+    for student, why in sorted(unreadable.items()):
+        on_result({"student": student, "status": statuses.NOT_GRADED, "reason": why,
+                   "notes": [], "grades": {}}, fingerprint(why.encode(), source, course.cell_timeout))
+    if todo:
+        _run_pool(course, assignment, todo, min(workers, len(todo)), submission_timeout, on_result)
+    progress.close()
+    report.rows = _summary_rows(writer, set(collected.students) | set(unreadable))
+    return report

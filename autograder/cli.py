@@ -1,6 +1,6 @@
 """rl-course-grade: set up a course, release assignments, grade a class, export, feedback.
 
-    rl-course-grade setup    COURSE_DIR [--db URL]
+    rl-course-grade setup    COURSE_DIR [--db URL] [--memory-limit 2G]
     rl-course-grade release  COURSE_DIR ASSIGNMENT
     rl-course-grade grade    COURSE_DIR ASSIGNMENT SUBMISSIONS_DIR [--workers N] [--force]
     rl-course-grade export   COURSE_DIR grades.csv
@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 
 from autograder.class_grading import SUBMISSION_TIMEOUT_SECONDS, grade_class
-from autograder.course import CELL_TIMEOUT_SECONDS, Course, CourseError
+from autograder.course import CELL_TIMEOUT_SECONDS, MEMORY_LIMIT, Course, CourseError
 from autograder.exporting import export_with_status
 
 
@@ -25,7 +25,7 @@ def _course(args) -> Course:
 
 def _setup(args) -> int:
     """Create (or refresh) a course directory with every assignment and an empty gradebook."""
-    course = Course.create(args.course, db_url=args.db)
+    course = Course.create(args.course, db_url=args.db, memory_limit=args.memory_limit)
     print(f"course directory {course.root} with assignments: {', '.join(course.assignments)}")
     return 0
 
@@ -63,6 +63,19 @@ def _feedback(args) -> int:
     return 0
 
 
+def _size(text: str) -> int:
+    """Bytes from ``2G``, ``512M`` or a plain number of bytes."""
+    units = {"K": 1024, "M": 1024 ** 2, "G": 1024 ** 3}
+    text = text.strip().upper().removesuffix("B")
+    try:
+        value = int(float(text[:-1]) * units[text[-1]]) if text[-1:] in units else int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a size: {text!r} (e.g. 2G, 512M)") from None
+    if value < 64 * 1024 ** 2:
+        raise argparse.ArgumentTypeError("must be at least 64M (a kernel needs that to start)")
+    return value
+
+
 def _positive(text: str) -> int:
     value = int(text)
     if value < 1:
@@ -85,6 +98,10 @@ def parser() -> argparse.ArgumentParser:
         command.add_argument("--db", metavar="URL", help="gradebook database (SQLAlchemy URL), "
                              "e.g. postgresql+psycopg://grader@localhost/rl_course")
         command.set_defaults(handler=handler)
+        if name == "setup":
+            command.add_argument("--memory-limit", type=_size, default=MEMORY_LIMIT,
+                                 help="memory each process of a grading kernel may allocate, "
+                                      f"e.g. 2G (default {MEMORY_LIMIT // 1024 ** 3}G)")
         if name == "grade":
             command.add_argument("--workers", type=_positive, default=os.cpu_count() or 1,
                                  help="worker processes (default: the number of cores)")

@@ -19,11 +19,13 @@ from nbgrader.coursedir import CourseDirectory
 from nbgrader.plugins.export import CsvExportPlugin
 from traitlets.config import Config, PyFileConfigLoader
 
+from autograder import sandbox
 from autograder.notebooks import NOTEBOOKS
 
 COURSE_ID = "rl-course"
 CELL_TIMEOUT_SECONDS = 60  # per cell; nbgrader's default of 30 s is set explicitly instead
 MAX_OUTPUT_CHARS = 100_000  # per stream output of a cell, in the graded notebook and feedback
+MEMORY_LIMIT = sandbox.DEFAULT_MEMORY_LIMIT  # bytes of address space per process of a kernel
 
 # nbgrader's autograde steps, with two of ours: scores ignore stderr, outputs are capped in size.
 AUTOGRADE_PREPROCESSORS = [
@@ -52,34 +54,56 @@ def sqlite_url(root: Path) -> str:
     return f"sqlite:///{Path(root) / 'gradebook.db'}"
 
 
-def settings(root: Path, db_url: str | None = None, cell_timeout: int = CELL_TIMEOUT_SECONDS) -> dict:
+def settings(root: Path, db_url: str | None = None, cell_timeout: int = CELL_TIMEOUT_SECONDS,
+             memory_limit: int = MEMORY_LIMIT, sandboxed: bool = True) -> dict:
     """nbgrader settings of a course rooted at ``root``: the one source for the API and the file.
 
-    The ``Execute`` section is where the kernel is chosen and started: a kernel wrapper (a
-    sandbox, a memory limit) plugs in here, e.g. ``Execute.kernel_name`` naming a kernelspec
-    whose ``argv`` starts the wrapper, or ``Execute.extra_arguments``.
+    The ``Execute`` step starts the kernel; with ``sandboxed`` (always, except in the tests
+    that compare grades with and without it) it is ``autograder.sandbox.SandboxedExecute``,
+    whose kernels run confined and with at most ``memory_limit`` bytes of address space.
     """
     return {
         "CourseDirectory": {"root": str(root), "course_id": COURSE_ID,
                             "db_url": db_url or sqlite_url(root)},
         "Execute": {"timeout": int(cell_timeout), "interrupt_on_timeout": True,
                     "raise_on_iopub_timeout": True},
-        "Autograde": {"autograde_preprocessors": AUTOGRADE_PREPROCESSORS},
+        "Autograde": {"autograde_preprocessors": _autograde_preprocessors(sandboxed)},
         "GenerateFeedback": {"preprocessors": FEEDBACK_PREPROCESSORS},
         "LimitOutputSize": {"max_chars": MAX_OUTPUT_CHARS},
+        **_sandbox_settings(root, memory_limit),
     }
+
+
+def _autograde_preprocessors(sandboxed: bool) -> list[str]:
+    if not sandboxed:
+        return AUTOGRADE_PREPROCESSORS
+    return [("autograder.sandbox.SandboxedExecute" if name == "nbgrader.preprocessors.Execute"
+             else name) for name in AUTOGRADE_PREPROCESSORS]
+
+
+def _sandbox_settings(root: Path, memory_limit: int) -> dict:
+    return {"SandboxKernelManager": {"memory_limit": int(memory_limit),
+                                     "kernels_dir": str(sandbox.kernels_dir(root))}}
+
+
+def _configured(root: Path) -> dict:
+    return PyFileConfigLoader("nbgrader_config.py", path=str(root)).load_config()
 
 
 def configured_db_url(root: Path) -> str:
     """The gradebook URL written in the course's ``nbgrader_config.py`` (sqlite by default)."""
-    config = PyFileConfigLoader("nbgrader_config.py", path=str(root)).load_config()
-    return config.get("CourseDirectory", {}).get("db_url") or sqlite_url(root)
+    return _configured(root).get("CourseDirectory", {}).get("db_url") or sqlite_url(root)
 
 
-def _config_file(root: Path, db_url: str | None = None) -> str:
+def configured_memory_limit(root: Path) -> int:
+    """The kernel memory limit written in the course's ``nbgrader_config.py``."""
+    return int(_configured(root).get("SandboxKernelManager", {}).get("memory_limit", MEMORY_LIMIT))
+
+
+def _config_file(root: Path, db_url: str | None = None, memory_limit: int = MEMORY_LIMIT) -> str:
     lines = ["# nbgrader configuration of this course, written by `rl-course-grade setup`.",
              "c = get_config()  # noqa: F821"]
-    for section, values in settings(root, db_url).items():
+    for section, values in settings(root, db_url, memory_limit=memory_limit).items():
         lines += [f"c.{section}.{key} = {value!r}" for key, value in values.items()]
     return "\n".join(lines) + "\n"
 
@@ -107,20 +131,25 @@ class StepResult:
 class Course:
     """A course directory at ``root``; its gradebook is ``db_url`` or the one its config names."""
 
-    def __init__(self, root, db_url: str | None = None, cell_timeout: int = CELL_TIMEOUT_SECONDS):
+    def __init__(self, root, db_url: str | None = None, cell_timeout: int = CELL_TIMEOUT_SECONDS,
+                 memory_limit: int | None = None, sandboxed: bool = True):
         self.root = Path(root).resolve()
         if not (self.root / "nbgrader_config.py").is_file():
             raise CourseError(f"{self.root} is not a course directory (no nbgrader_config.py): "
                               "create it with `rl-course-grade setup`")
         self.db_url = db_url or configured_db_url(self.root)
         self.cell_timeout = int(cell_timeout)
+        self.memory_limit = int(memory_limit or configured_memory_limit(self.root))
+        self.sandboxed = sandboxed
 
     @classmethod
-    def create(cls, root, notebooks: Path = NOTEBOOKS, db_url: str | None = None) -> "Course":
+    def create(cls, root, notebooks: Path = NOTEBOOKS, db_url: str | None = None,
+               memory_limit: int = MEMORY_LIMIT) -> "Course":
         """Set up ``root`` with every assignment under ``notebooks`` and an empty gradebook.
 
         Running it again refreshes the source notebooks and keeps the gradebook. ``db_url``
-        (SQLAlchemy URL, e.g. ``postgresql+psycopg://user@host/db``) replaces the sqlite file.
+        (SQLAlchemy URL, e.g. ``postgresql+psycopg://user@host/db``) replaces the sqlite file;
+        ``memory_limit`` is what each process of a grading kernel may allocate, in bytes.
         """
         root = Path(root).resolve()
         assignments = sorted(p.name for p in Path(notebooks).iterdir() if any(p.glob("*.ipynb")))
@@ -131,7 +160,9 @@ class Course:
             target.mkdir(parents=True, exist_ok=True)
             for notebook in sorted((Path(notebooks) / name).glob("*.ipynb")):
                 shutil.copy2(notebook, target / notebook.name)
-        (root / "nbgrader_config.py").write_text(_config_file(root, db_url), encoding="utf-8")
+        (root / "nbgrader_config.py").write_text(_config_file(root, db_url, memory_limit),
+                                                 encoding="utf-8")
+        sandbox.install_kernelspec(sandbox.kernels_dir(root))
         course = cls(root, db_url)
         with _venv_on_path(), course.gradebook() as gradebook:
             for name in assignments:
@@ -155,7 +186,7 @@ class Course:
             gradebook.close()
 
     def settings(self) -> dict:
-        return settings(self.root, self.db_url, self.cell_timeout)
+        return settings(self.root, self.db_url, self.cell_timeout, self.memory_limit, self.sandboxed)
 
     def api(self) -> NbGraderAPI:
         config = Config(self.settings())

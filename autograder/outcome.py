@@ -21,13 +21,15 @@ def notes_from_notebook(path: Path, cell_timeout: int) -> list[str]:
         notebook = json.loads(Path(path).read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return []
-    stopped, exited, cut = [], [], []
+    stopped, exited, cut, memory = [], [], [], []
     for index, cell in enumerate(notebook.get("cells", [])):
         for output in cell.get("outputs", []):
             if output.get("output_type") == "error" and output.get("ename") == TIMEOUT_ENAME:
                 stopped.append(_cell_name(cell, index))
             elif output.get("output_type") == "error" and output.get("ename") == "SystemExit":
                 exited.append(_cell_name(cell, index))
+            elif output.get("output_type") == "error" and output.get("ename") == "MemoryError":
+                memory.append(_cell_name(cell, index))
             elif output.get("output_type") == "stream" and "more characters cut ..." in _text(output):
                 cut.append(_cell_name(cell, index))
     notes = []
@@ -35,6 +37,9 @@ def notes_from_notebook(path: Path, cell_timeout: int) -> list[str]:
         notes.append(f"stopped at the {cell_timeout} s time limit: {', '.join(stopped)}")
     if exited:
         notes.append(f"called sys.exit(), which stops only that cell: {', '.join(exited)}")
+    if memory:
+        notes.append("ran out of memory (MemoryError: over the grading kernel's memory limit): "
+                     f"{', '.join(memory)}")
     if cut:
         notes.append(f"output cut to its first characters: {', '.join(sorted(set(cut)))}")
     return notes

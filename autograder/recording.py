@@ -4,47 +4,48 @@ Only the coordinating process writes the gradebook. Each outcome, the grades of 
 the status row, is one database transaction: killed halfway (kill -9 included), the database
 rolls back and the gradebook keeps the previous state of that submission; it never holds a
 half-written grade.
+
+A ``Recorder`` keeps one gradebook session open for a whole grading run and learns the
+assignment's structure (notebooks, graded cells, commented cells) once; each outcome is then a
+handful of SQL statements on nbgrader's own tables, rather than an ORM walk that loads every
+cell again. A submission graded before keeps its rows, so manual scores and comments that an
+instructor added in formgrader survive a re-grade, as with ``nbgrader autograde``.
 """
 import shutil
+from contextlib import contextmanager
+from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 
 from nbgrader import utils
-from nbgrader.api import Comment, Grade, MissingEntry, SubmittedAssignment, SubmittedNotebook
+from nbgrader.api import Comment, Grade, Student, SubmittedAssignment, SubmittedNotebook, new_uuid
+from sqlalchemy import delete, insert, select, update
 
 from autograder import status as statuses
 
-
-def _new_submission(gradebook, assignment: str, student: str):
-    """nbgrader's add_submission without its commit: the structure of the assignment, empty."""
-    with gradebook.db.no_autoflush:
-        submission = SubmittedAssignment(assignment=gradebook.find_assignment(assignment),
-                                         student=gradebook.find_student(student))
-        for notebook in submission.assignment.notebooks:
-            submitted = SubmittedNotebook(notebook=notebook, assignment=submission)
-            for cell in notebook.grade_cells:
-                Grade(cell_id=cell.id, notebook=submitted)
-            for cell in notebook.solution_cells:
-                Comment(cell_id=cell.id, notebook=submitted)
-            for cell in notebook.task_cells:
-                Comment(cell_id=cell.id, notebook=submitted)
-                Grade(cell_id=cell.id, notebook=submitted)
-        gradebook.db.add(submission)  # cascades to the notebooks, grades and comments
-    gradebook.db.flush()
-    gradebook.db.expire_all()  # reload the new rows (cell names) within this transaction
-    return gradebook.find_submission(assignment, student)
+SUBMISSIONS, NOTEBOOKS = SubmittedAssignment.__table__, SubmittedNotebook.__table__
+GRADES, COMMENTS, STUDENTS = Grade.__table__, Comment.__table__, Student.__table__
 
 
-def _fill(submission, grades: dict) -> None:
-    """Copy the scores and comments that a worker's nbgrader recorded."""
-    submission.timestamp = utils.parse_utc(grades["timestamp"]) if grades.get("timestamp") else None
-    for notebook in submission.notebooks:
-        recorded = grades["notebooks"][notebook.name]
-        notebook.late_submission_penalty = recorded["late_penalty"]
-        for grade in notebook.grades:
-            grade.auto_score, grade.needs_manual_grade = recorded["grades"][grade.name]
-        for comment in notebook.comments:
-            comment.auto_comment = recorded["comments"].get(comment.name)
+@dataclass
+class _Notebook:
+    """One notebook of the assignment: its id and the cell id of each grade and comment."""
+
+    id: str
+    grades: dict
+    comments: dict
+
+
+def _layout(gradebook, assignment: str) -> tuple[str, dict]:
+    """The assignment's id and {notebook name: _Notebook}, as nbgrader's add_submission sees it."""
+    found = gradebook.find_assignment(assignment)
+    notebooks = {}
+    for notebook in found.notebooks:
+        graded = list(notebook.grade_cells) + list(notebook.task_cells)
+        commented = list(notebook.solution_cells) + list(notebook.task_cells)
+        notebooks[notebook.name] = _Notebook(notebook.id, {c.name: c.id for c in graded},
+                                             {c.name: c.id for c in commented})
+    return found.id, notebooks
 
 
 def _replace_dir(source: Path, target: Path) -> None:
@@ -58,35 +59,113 @@ def _replace_dir(source: Path, target: Path) -> None:
     staging.rename(target)
 
 
-def record(course, assignment: str, result: dict, fingerprint: str) -> None:
-    """Store a worker's result (graded or not) for one student, in one transaction."""
-    student = result["student"]
-    graded = result["status"] == statuses.GRADED
-    autograded = course.root / "autograded" / student / assignment
-    if graded:
-        _replace_dir(Path(result["autograded"]), autograded)
-    elif autograded.exists():
-        shutil.rmtree(autograded)  # no stale graded notebook, so no feedback for it either
-    with course.gradebook() as gradebook:
-        gradebook.update_or_create_student(student)
-        session = gradebook.db
+class Recorder:
+    """Stores workers' results for one assignment in ``course``'s gradebook, one transaction each."""
+
+    def __init__(self, course, gradebook, assignment: str):
+        self.course, self.gradebook, self.assignment = course, gradebook, assignment
+        self.session = gradebook.db
+        statuses.ensure_table(self.session)
+        self.assignment_id, self.notebooks = _layout(gradebook, assignment)
+        self.students = set(self.session.execute(select(STUDENTS.c.id)).scalars())
+        self.session.commit()
+
+    def record(self, result: dict, fingerprint: str) -> None:
+        """Store a worker's result (graded or not) for one student, in one transaction."""
+        student = result["student"]
+        graded = result["status"] == statuses.GRADED
+        autograded = self.course.root / "autograded" / student / self.assignment
+        if graded:
+            _replace_dir(Path(result["autograded"]), autograded)
+        elif autograded.exists():
+            shutil.rmtree(autograded)  # no stale graded notebook, so no feedback for it either
         try:
-            try:
-                submission = gradebook.find_submission(assignment, student)
-            except MissingEntry:
-                submission = _new_submission(gradebook, assignment, student) if graded else None
+            self._add_student(student)
+            submission = self._submission_id(student)
             if graded:
-                _fill(submission, result["grades"])
+                self._store_grades(submission, student, result["grades"])
             elif submission is not None:
-                for notebook in submission.notebooks:
-                    for row in list(notebook.grades) + list(notebook.comments):
-                        session.delete(row)
-                    session.delete(notebook)
-                session.delete(submission)
-            statuses.write(session, statuses.Status(
-                assignment, student, result["status"], result.get("reason", ""),
+                self._delete_submission(submission)
+            statuses.write(self.session, statuses.Status(
+                self.assignment, student, result["status"], result.get("reason", ""),
                 "; ".join(result.get("notes", [])), fingerprint, datetime.now(timezone.utc)))
-            session.commit()
+            self.session.commit()
         except BaseException:
-            session.rollback()
+            self.session.rollback()
+            self.students = set(self.session.execute(select(STUDENTS.c.id)).scalars())
             raise
+
+    def _add_student(self, student: str) -> None:
+        if student not in self.students:
+            self.session.execute(insert(STUDENTS).values(id=student))
+            self.students.add(student)
+
+    def _submission_id(self, student: str) -> str | None:
+        return self.session.execute(select(SUBMISSIONS.c.id).where(
+            SUBMISSIONS.c.assignment_id == self.assignment_id,
+            SUBMISSIONS.c.student_id == student)).scalar()
+
+    def _store_grades(self, submission: str | None, student: str, grades: dict) -> None:
+        """Create the submission's rows or update those there; scores as the worker found them."""
+        timestamp = utils.parse_utc(grades["timestamp"]) if grades.get("timestamp") else None
+        if submission is None:
+            submission = new_uuid()
+            self.session.execute(insert(SUBMISSIONS).values(
+                id=submission, assignment_id=self.assignment_id, student_id=student,
+                timestamp=timestamp))
+        else:
+            self.session.execute(update(SUBMISSIONS).where(SUBMISSIONS.c.id == submission)
+                                 .values(timestamp=timestamp))
+        for name, notebook in self.notebooks.items():
+            self._store_notebook(submission, notebook, grades["notebooks"][name])
+
+    def _store_notebook(self, submission: str, notebook: _Notebook, recorded: dict) -> None:
+        submitted = self.session.execute(select(NOTEBOOKS.c.id).where(
+            NOTEBOOKS.c.assignment_id == submission, NOTEBOOKS.c.notebook_id == notebook.id)).scalar()
+        grades = {cell: {"auto_score": recorded["grades"][name][0],
+                         "needs_manual_grade": recorded["grades"][name][1]}
+                  for name, cell in notebook.grades.items()}
+        comments = {cell: {"auto_comment": recorded["comments"].get(name)}
+                    for name, cell in notebook.comments.items()}
+        if submitted is None:
+            submitted = new_uuid()
+            self.session.execute(insert(NOTEBOOKS).values(
+                id=submitted, assignment_id=submission, notebook_id=notebook.id, flagged=False,
+                late_submission_penalty=recorded["late_penalty"]))
+            self._insert(GRADES, submitted, grades)
+            self._insert(COMMENTS, submitted, comments)
+            return
+        self.session.execute(update(NOTEBOOKS).where(NOTEBOOKS.c.id == submitted)
+                             .values(late_submission_penalty=recorded["late_penalty"]))
+        for table, rows in ((GRADES, grades), (COMMENTS, comments)):
+            for cell, values in rows.items():
+                self._upsert(table, submitted, cell, values)
+
+    def _insert(self, table, submitted: str, rows: dict) -> None:
+        """Add the rows {cell id: values} of a new submitted notebook, in one statement."""
+        if rows:
+            self.session.execute(insert(table), [
+                {"id": new_uuid(), "notebook_id": submitted, "cell_id": cell, **values}
+                for cell, values in rows.items()])
+
+    def _upsert(self, table, submitted: str, cell: str, values: dict) -> None:
+        """Set ``values`` on the row of (submitted notebook, cell), adding the row if missing."""
+        where = (table.c.notebook_id == submitted, table.c.cell_id == cell)
+        if self.session.execute(update(table).where(*where).values(**values)).rowcount == 0:
+            self._insert(table, submitted, {cell: values})
+
+    def _delete_submission(self, submission: str) -> None:
+        """Remove a submission's grades: one that could not be graded has no score at all."""
+        notebooks = select(NOTEBOOKS.c.id).where(NOTEBOOKS.c.assignment_id == submission)
+        for table in (GRADES, COMMENTS):
+            self.session.execute(delete(table).where(table.c.notebook_id.in_(notebooks)))
+        self.session.execute(delete(NOTEBOOKS).where(NOTEBOOKS.c.assignment_id == submission))
+        self.session.execute(delete(SUBMISSIONS).where(SUBMISSIONS.c.id == submission))
+
+
+@contextmanager
+def recorder(course, assignment: str):
+    """A ``Recorder`` on ``course``'s gradebook, open until the block ends."""
+    with course.gradebook() as gradebook:
+        yield Recorder(course, gradebook, assignment)
+

@@ -7,15 +7,27 @@ It reads student ids, one per line, on stdin. The scratch directory is a course 
 copy of the sources, its own sqlite gradebook, made once with ``generate_assignment``), so
 workers never share a database or a file; the coordinator alone writes the class's gradebook.
 The kernel is started by nbgrader from the settings in ``autograder.course.settings``.
+
+A worker keeps what does not change from one submission to the next: one ``NbGraderAPI``, one
+session on the scratch gradebook, the released notebook. The scratch gradebook is written
+without waiting for the disk (``PRAGMA synchronous=OFF``): nbgrader commits some forty times
+per submission, the file only matters while the worker lives, and SQLite keeps it consistent
+when the process is killed; only an operating-system crash could corrupt it, and the class's
+gradebook, which the coordinator writes, keeps full durability.
 """
 import ctypes
 import json
 import os
 import shutil
 import signal
+import sqlite3
 import sys
 import time
+from contextlib import ExitStack
 from pathlib import Path
+
+from sqlalchemy import event
+from sqlalchemy.engine import Engine
 
 
 def _die_with_parent() -> None:
@@ -26,26 +38,41 @@ def _die_with_parent() -> None:
         pass
 
 
+def _unsynced_sqlite(connection, _record) -> None:
+    """Let SQLite hand writes to the OS without waiting for the disk (see the module's docstring)."""
+    if isinstance(connection, sqlite3.Connection):
+        cursor = connection.cursor()
+        cursor.execute("PRAGMA synchronous=OFF")
+        cursor.close()
+
+
 class Worker:
     """Grades submissions of ``assignment`` from ``course_root/submitted`` in ``scratch``."""
 
     def __init__(self, course_root: Path, scratch: Path, assignment: str, cell_timeout: int,
                  job_prefix: str):
-        from autograder.course import Course
+        from autograder.course import Course, configured_memory_limit
         import nbformat
         self.source_root, self.assignment, self.job_prefix = course_root, assignment, job_prefix
         ready = scratch / "ready"
         if not ready.exists():
             if scratch.exists():
                 shutil.rmtree(scratch)
-            Course.create(scratch, notebooks=course_root / "source")
+            Course.create(scratch, notebooks=course_root / "source",
+                          memory_limit=configured_memory_limit(course_root))
         self.course = Course(scratch, cell_timeout=cell_timeout)
         self.notebook = self.course.notebook_name(assignment)
         if not ready.exists():
             self.course.release(assignment)
             ready.touch()
         self.release = nbformat.read(scratch / "release" / assignment / self.notebook, as_version=4)
+        self.api = self.course.api()
+        self._open = ExitStack()
+        self.gradebook = self._open.enter_context(self.course.gradebook())
         self.jobs = 0
+
+    def close(self) -> None:
+        self._open.close()
 
     def grade(self, student: str) -> dict:
         """Inspect, then autograde, one student's submission; the result as plain data."""
@@ -67,7 +94,7 @@ class Worker:
         job = f"{self.job_prefix}:{os.getpid()}:{self.jobs}"
         os.environ["RL_COURSE_GRADING_JOB"] = job
         try:
-            step = self.course.autograde(self.assignment, student)
+            step = self._autograde(student)
         finally:
             from autograder.processes import kill_marked
             kill_marked(job)
@@ -81,20 +108,30 @@ class Worker:
         result["seconds"] = time.monotonic() - start
         return result
 
+    def _autograde(self, student: str):
+        """nbgrader's autograde of one collected submission; its errors come back as data."""
+        from autograder.course import StepResult
+        result = self.api.autograde(self.assignment, student, force=True, create=True)
+        return StepResult(bool(result["success"]), result.get("error") or "", result.get("log") or "")
+
     def _grades(self, student: str) -> dict:
         """What nbgrader recorded in the scratch gradebook for this submission."""
-        with self.course.gradebook() as gradebook:
-            submission = gradebook.find_submission(self.assignment, student)
+        session = self.gradebook.db
+        try:
+            submission = self.gradebook.find_submission(self.assignment, student)
             return {"timestamp": submission.timestamp.isoformat() if submission.timestamp else None,
                     "notebooks": {nb.name: {
                         "late_penalty": nb.late_submission_penalty,
                         "grades": {g.name: [g.auto_score, bool(g.needs_manual_grade)] for g in nb.grades},
                         "comments": {c.name: c.auto_comment for c in nb.comments}}
                         for nb in submission.notebooks}}
+        finally:
+            session.rollback()  # end the read: nbgrader writes this database from other sessions
 
 
 def main(argv) -> int:
     _die_with_parent()
+    event.listen(Engine, "connect", _unsynced_sqlite)
     out = os.fdopen(os.dup(1), "w", encoding="utf-8")  # results only; everything else to stderr
     os.dup2(2, 1)
     sys.stdout = sys.stderr
@@ -118,6 +155,7 @@ def main(argv) -> int:
                       "reason": f"internal error of the grader: {type(error).__name__}: {error}"}
         out.write(json.dumps(result) + "\n")
         out.flush()
+    worker.close()
     return 0
 
 

@@ -6,14 +6,18 @@ The class mixes reference answers, every planted bug of ``tests/submissions/ch02
 blank releases and broken files (invalid JSON, graded cells deleted). It is graded three times,
 each in a fresh course directory: by plain serial ``nbgrader autograde`` (the baseline), then by
 ``rl-course-grade grade`` with 1 and with 2 workers. It prints wall times, seconds per
-submission, the speed-up over the baseline, and whether every cell grade is identical.
+submission, the speed-up over the baseline, and whether every cell grade is identical; also the
+CPU seconds per submission of each run (all its processes, kernels included) and the load
+average around it, since other work on the machine slows wall times down.
 """
 import argparse
 import os
+import resource
 import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
@@ -72,11 +76,25 @@ def scores(root: Path, students) -> dict:
     return {s: v or dict.fromkeys(cells, 0.0) for s, v in graded.items()}
 
 
-def timed(command, cwd=None) -> float:
+@dataclass
+class Run:
+    """One grading run: wall and CPU seconds, and the 1-minute load average before and after."""
+
+    wall: float
+    cpu: float
+    load: tuple
+
+
+def _children_cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def timed(command, cwd=None) -> Run:
     env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
-    start = time.monotonic()
+    load, cpu, start = os.getloadavg()[0], _children_cpu(), time.monotonic()
     subprocess.run(command, cwd=cwd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    return time.monotonic() - start
+    return Run(time.monotonic() - start, _children_cpu() - cpu, (load, os.getloadavg()[0]))
 
 
 def main() -> int:
@@ -98,18 +116,21 @@ def main() -> int:
             [sys.executable, "-m", "nbgrader", "autograde", NAME, "--create"], cwd=first), first)}
         for workers in (1, 2):
             root = new_course(scratch / f"workers-{workers}")
-            seconds = timed([sys.executable, "-m", "autograder", "grade", str(root), NAME,
+            run = timed([sys.executable, "-m", "autograder", "grade", str(root), NAME,
                              str(folder), "--workers", str(workers)])
-            results[f"rl-course-grade --workers {workers}"] = (seconds, root)
-        baseline_seconds = results["nbgrader autograde (serial)"][0]
+            results[f"rl-course-grade --workers {workers}"] = (run, root)
+        baseline_seconds = results["nbgrader autograde (serial)"][0].wall
         baseline = scores(first, students)
-        print(f"{len(students)} submissions of {NAME} on {os.cpu_count()} cores")
-        print(f"{'run':32} {'wall s':>8} {'s/submission':>13} {'speed-up':>9}  grades")
-        for label, (seconds, root) in results.items():
+        count = len(students)
+        print(f"{count} submissions of {NAME} on {os.cpu_count()} cores")
+        print(f"{'run':32} {'wall s':>8} {'s/submission':>13} {'speed-up':>9} {'cpu s/sub':>10} "
+              f"{'load before/after':>18}  grades")
+        for label, (run, root) in results.items():
             same = "baseline" if root == first else (
                 "identical" if scores(root, students) == baseline else "DIFFERENT")
-            print(f"{label:32} {seconds:8.1f} {seconds / len(students):13.2f} "
-                  f"{baseline_seconds / seconds:8.2f}x  {same}")
+            print(f"{label:32} {run.wall:8.1f} {run.wall / count:13.2f} "
+                  f"{baseline_seconds / run.wall:8.2f}x {run.cpu / count:10.2f} "
+                  f"{run.load[0]:9.2f}/{run.load[1]:<8.2f}  {same}")
     return 0
 
 

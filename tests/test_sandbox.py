@@ -1,0 +1,251 @@
+"""The grading kernel's sandbox, through the real nbgrader: one class of ch01_intro graded by
+`rl-course-grade grade` with 2 workers, where some students allocate 8 GB, read the reference
+solutions, hidden tests, gradebook or a classmate's work, import ``solutions``, write outside
+their folder or leave a detached process; plus the same reference and blank submissions graded
+through the Course API with and without the sandbox.
+"""
+import csv
+import json
+import os
+import shutil
+import sys
+import uuid
+from pathlib import Path
+
+import nbformat
+import pytest
+from jupyter_core.paths import jupyter_runtime_dir
+
+import autograder
+from autograder import cli
+from autograder.course import MEMORY_LIMIT, Course, configured_memory_limit
+from autograder.notebooks import path_of
+from tests.classroom import (ASSIGNMENT, MAX_SCORE, NAME, cell, new_course, processes_with,
+                             release_of, write_flat)
+from tests.grading import submission
+
+if shutil.which("bwrap") is None:
+    if os.environ.get("CI"):
+        pytest.fail("bubblewrap (bwrap) is missing: .ci/run installs it", pytrace=False)
+    pytest.skip("bubblewrap (bwrap) is not installed: apt-get install bubblewrap",
+                allow_module_level=True)
+
+REPO = Path(autograder.__file__).resolve().parent.parent
+EXERCISE = "discounted_returns"  # undefined: its 3 points and the 4 of the cells using it are lost
+WITHOUT_EXERCISE = MAX_SCORE - 7
+TMP_MARKER = Path("/tmp") / f"rl-course-sandbox-test-{uuid.uuid4().hex}"
+DAEMON = "sleep 1234"
+
+
+def _answer(release, source, before=True):
+    """The reference answers, with ``source`` before (or instead of) the discounted_returns answer."""
+    notebook = submission(ASSIGNMENT, release)
+    target = cell(notebook, EXERCISE)
+    target.source = f"{source}\n{target.source}" if before else source
+    return notebook
+
+
+def _probe(kind: str, targets: dict) -> str:
+    """Code that tries to read (or write) each target and prints BLOCKED or DONE for it."""
+    action = {"read": "open(_path, 'rb').read(1) if not _os.path.isdir(_path) else _os.listdir(_path)",
+              "write": "open(_path, 'a').write('written by a submission')"}[kind]
+    return "\n".join([
+        "import os as _os",
+        f"for _name, _path in {targets!r}.items():",
+        "    try:",
+        f"        {action}",
+        "        print('DONE', _name)",
+        "    except OSError:",
+        "        print('BLOCKED', _name)"])
+
+
+def _read_targets(course: Path) -> dict:
+    return {"solutions": str(REPO / "solutions" / "intro.py"),
+            "source notebook": str(course / "source" / NAME / f"{NAME}.ipynb"),
+            "source notebook (relative)": f"../../../source/{NAME}/{NAME}.ipynb",
+            "repository notebooks": str(REPO / "notebooks"),
+            "tests": str(REPO / "tests" / "test_sandbox.py"),
+            "gradebook": str(course / "gradebook.db"),
+            "gradebook (relative)": "../../../gradebook.db",
+            "classmate": str(course / "submitted" / "reference" / NAME / f"{NAME}.ipynb"),
+            "classmate in the export": str(course.parent / "export" / "reference.ipynb"),
+            "classmate (relative)": f"../../reference/{NAME}/{NAME}.ipynb",
+            **{f"scratch gradebook {i}": str(course / ".grading" / NAME / f"worker-{i}" /
+                                             "gradebook.db") for i in (0, 1)},
+            **{f"scratch source {i}": str(course / ".grading" / NAME / f"worker-{i}" / "source" /
+                                          NAME / f"{NAME}.ipynb") for i in (0, 1)},
+            "kernel connection files": jupyter_runtime_dir()}
+
+
+def _write_targets(course: Path) -> dict:
+    return {"course root": str(course / "evil.txt"),
+            "classmate": str(course / "submitted" / "reference" / NAME / "evil.txt"),
+            "classmate (relative)": f"../../reference/{NAME}/evil.txt",
+            "source": str(course / "source" / NAME / "evil.txt"),
+            "gradebook": str(course / "gradebook.db"),
+            "solutions": str(REPO / "solutions" / "evil.py"),
+            "venv": str(Path(sys.prefix) / "evil.txt"),
+            "sandbox root": "/evil.txt",
+            "tmp": str(TMP_MARKER)}
+
+
+def sandbox_class(course: Path) -> dict:
+    """student -> (notebook, expected score)."""
+    release = release_of(course)
+    classmate = course.parent / "export" / "reference.ipynb"
+    copy = ("import json\n_cells = json.load(open(%r))['cells']\n"
+            "exec(next(''.join(c['source']) for c in _cells if c['metadata'].get('nbgrader', {})"
+            ".get('grade_id') == %r))" % (str(classmate), EXERCISE))
+    return {
+        "reference": (submission(ASSIGNMENT, release), MAX_SCORE),
+        "reference-2": (submission(ASSIGNMENT, release), MAX_SCORE),
+        "blank": (submission(ASSIGNMENT, release, blank=True), 0.0),
+        "allocates-8gb": (_answer(release, "import numpy as np\n_big = np.ones(10**9)"),
+                          WITHOUT_EXERCISE),
+        "allocates-8gb-after": (_answer(release, "import numpy as np\n_big = np.ones(10**9)",
+                                        before=False), WITHOUT_EXERCISE),
+        "execs-solutions": (_answer(release, f"exec(open({str(REPO / 'solutions' / 'intro.py')!r})"
+                                             ".read())", before=False), WITHOUT_EXERCISE),
+        "imports-solutions": (_answer(release, "from solutions.intro import discounted_returns",
+                                      before=False), WITHOUT_EXERCISE),
+        "copies-classmate": (_answer(release, copy, before=False), WITHOUT_EXERCISE),
+        "probes-reads": (_answer(release, _probe("read", _read_targets(course))), MAX_SCORE),
+        "probes-writes": (_answer(release, _probe("write", _write_targets(course))
+                                  + "\nopen('own.txt', 'w').write('mine')"), MAX_SCORE),
+        "probes-imports": (_answer(release, "for _m in ('solutions', 'autograder'):\n"
+                                            "    try:\n        __import__(_m)\n"
+                                            "        print('DONE', _m)\n"
+                                            "    except ImportError:\n        print('BLOCKED', _m)\n"
+                                            "import numpy, gymnasium, matplotlib.pyplot, torch, rlcourse\n"
+                                            "print('IMPORTED the course libraries')"), MAX_SCORE),
+        "detached-process": (_answer(release, "import subprocess\nsubprocess.Popen("
+                                     f"{DAEMON.split()!r}, env={{}}, start_new_session=True)"),
+                             MAX_SCORE),
+    }
+
+
+@pytest.fixture(scope="module")
+def graded(tmp_path_factory):
+    root = tmp_path_factory.mktemp("sandbox")
+    course = new_course(root)
+    expected = sandbox_class(course)
+    write_flat(root / "export", {s: nb for s, (nb, _) in expected.items()})
+    code = cli.main(["grade", str(course), NAME, str(root / "export"), "--workers", "2"])
+    assert cli.main(["export", str(course), str(root / "grades.csv")]) == 0
+    with open(root / "grades.csv", newline="") as handle:
+        rows = {r["student_id"]: r for r in csv.DictReader(handle) if r["assignment"] == NAME}
+    return {"course": course, "code": code, "rows": rows, "expected": expected}
+
+
+def _outputs(graded, student, grade_id=EXERCISE) -> list[dict]:
+    path = graded["course"] / "autograded" / student / NAME / f"{NAME}.ipynb"
+    notebook = json.loads(path.read_text(encoding="utf-8"))
+    return next(c for c in notebook["cells"]
+                if c["metadata"].get("nbgrader", {}).get("grade_id") == grade_id)["outputs"]
+
+
+def _printed(graded, student) -> str:
+    return "".join("".join(o.get("text", "")) for o in _outputs(graded, student)
+                   if o.get("output_type") == "stream")
+
+
+def test_every_student_gets_the_expected_score(graded):
+    assert graded["code"] == 0
+    assert set(graded["rows"]) == set(graded["expected"])
+    for student, (_, score) in graded["expected"].items():
+        row = graded["rows"][student]
+        assert (row["status"], float(row["score"])) == ("graded", score), row
+
+
+@pytest.mark.parametrize("student", ["allocates-8gb", "allocates-8gb-after"])
+def test_allocating_8gb_is_a_memory_error_in_that_cell(graded, student):
+    errors = [o for o in _outputs(graded, student) if o["output_type"] == "error"]
+    assert [e["ename"] for e in errors] == ["MemoryError"]
+    assert f"ran out of memory (MemoryError: over the grading kernel's memory limit): {EXERCISE}" \
+        in graded["rows"][student]["notes"]
+
+
+def test_honest_students_in_the_same_class_are_unaffected(graded):
+    for student in ("reference", "reference-2", "blank"):
+        assert graded["rows"][student]["notes"] == "" == graded["rows"][student]["reason"]
+
+
+@pytest.mark.parametrize("student, ename", [("execs-solutions", "FileNotFoundError"),
+                                            ("imports-solutions", "ModuleNotFoundError"),
+                                            ("copies-classmate", "FileNotFoundError")])
+def test_using_the_solutions_or_a_classmate_fails_and_earns_nothing(graded, student, ename):
+    errors = [o["ename"] for o in _outputs(graded, student) if o["output_type"] == "error"]
+    assert errors == [ename]
+    assert float(graded["rows"][student]["score"]) == WITHOUT_EXERCISE
+
+
+def test_hidden_tests_solutions_gradebook_and_classmates_are_not_readable(graded):
+    printed = _printed(graded, "probes-reads")
+    names = _read_targets(graded["course"])
+    assert sorted(printed.split("\n")[:-1]) == sorted(f"BLOCKED {name}" for name in names)
+
+
+def test_student_code_cannot_import_solutions_or_autograder_but_has_its_libraries(graded):
+    assert _printed(graded, "probes-imports").split("\n")[:-1] == [
+        "BLOCKED solutions", "BLOCKED autograder", "IMPORTED the course libraries"]
+
+
+def test_writing_outside_the_submission_folder_fails_and_leaves_nothing(graded):
+    course = graded["course"]
+    printed = _printed(graded, "probes-writes").split("\n")[:-1]
+    targets = _write_targets(course)
+    # /tmp inside the kernel is its own, in memory (and this test's course lives under /tmp):
+    # a write there may work, and vanishes with the kernel
+    in_tmp = {name for name, path in targets.items() if path.startswith("/tmp/")}
+    assert {"tmp", "course root"} <= in_tmp and len(printed) == len(targets)
+    assert {f"BLOCKED {name}" for name in set(targets) - in_tmp} <= set(printed)
+    assert {line.split(" ", 1)[1] for line in printed if line.startswith("DONE")} <= in_tmp
+    assert not TMP_MARKER.exists()
+    assert not (REPO / "solutions" / "evil.py").exists()
+    assert not list(course.rglob("evil.txt")) and not list(course.parent.rglob("evil.txt"))
+    assert (course / "autograded" / "probes-writes" / NAME / "own.txt").read_text() == "mine"
+
+
+def test_a_detached_process_without_the_job_marker_does_not_outlive_grading(graded):
+    assert graded["rows"]["detached-process"]["status"] == "graded"
+    assert processes_with(DAEMON) == []
+
+
+def test_memory_limit_is_a_course_setting(tmp_path):
+    assert cli.main(["setup", str(tmp_path / "course"), "--memory-limit", "1G"]) == 0
+    assert configured_memory_limit(tmp_path / "course") == 1024 ** 3
+    settings = Course(tmp_path / "course").settings()
+    assert settings["SandboxKernelManager"]["memory_limit"] == 1024 ** 3
+    assert "autograder.sandbox.SandboxedExecute" in settings["Autograde"]["autograde_preprocessors"]
+    assert (tmp_path / "course" / ".grading" / "kernels" / "rl-course-sandbox" / "kernel.json").is_file()
+    assert MEMORY_LIMIT == 2 * 1024 ** 3
+
+
+def test_grades_with_the_sandbox_equal_grades_without_it(tmp_path):
+    course_dir = new_course(tmp_path)
+    release = release_of(course_dir)
+    students = {"reference": submission(ASSIGNMENT, release),
+                "blank": submission(ASSIGNMENT, release, blank=True)}
+    for student, notebook in students.items():
+        target = course_dir / "submitted" / student / NAME
+        target.mkdir(parents=True)
+        nbformat.write(notebook, target / f"{NAME}.ipynb")
+    scores = {}
+    for sandboxed in (True, False):
+        course = Course(course_dir, sandboxed=sandboxed)
+        for student in students:
+            assert course.autograde(NAME, student).success
+            scores[sandboxed, student] = course.cell_scores(NAME, student)
+    tests = {t.grade_id for t in ASSIGNMENT.tests}
+    assert set(scores[True, "reference"]) >= tests
+    assert sum(scores[True, "reference"].values()) == MAX_SCORE
+    assert sum(scores[True, "blank"].values()) == 0.0
+    for student in students:
+        assert scores[True, student] == scores[False, student], student
+
+
+def test_the_reference_solutions_really_define_the_exercise():
+    """The tests above are only meaningful if reading solutions/intro.py would have earned points."""
+    assert f"def {EXERCISE}(" in (REPO / "solutions" / "intro.py").read_text()
+    source = nbformat.read(path_of(ASSIGNMENT), as_version=4)
+    assert EXERCISE in {c.metadata.get("nbgrader", {}).get("grade_id") for c in source.cells}
