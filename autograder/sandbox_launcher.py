@@ -98,10 +98,13 @@ def bwrap_command(connection_file: str, workdir: str) -> list[str]:
     """
     private = str(Path(connection_file).resolve().parent)
     workdir = str(Path(workdir).resolve())
+    # bwrap mounts in order: the private /tmp first, so that a venv or a course that lives
+    # under /tmp is mounted on top of it rather than hidden by it.
     return [BWRAP, "--unshare-all", "--die-with-parent", "--cap-drop", "ALL",
-            *_system_mounts(), *_python_mounts(),
+            *_system_mounts(),
             "--proc", "/proc", "--dev", "/dev",
             "--size", str(TMP_SIZE), "--tmpfs", "/tmp", "--dir", HOME,
+            *_python_mounts(),
             "--bind", private, private,
             "--bind", workdir, workdir, "--chdir", workdir,
             "--remount-ro", "/",
