@@ -9,10 +9,12 @@ with no capabilities. Only the standard library is imported here: it runs once p
 See ``autograder.sandbox`` for what the kernel can and cannot see.
 """
 import argparse
+import ctypes
 import importlib.util
 import os
 import resource
 import shutil
+import signal
 import sys
 from pathlib import Path
 
@@ -112,6 +114,19 @@ def bwrap_command(connection_file: str, workdir: str) -> list[str]:
             sys.executable, "-m", "ipykernel_launcher", "-f", connection_file]
 
 
+def tie_to_worker() -> None:
+    """Die with the grading worker that started this kernel, even if it died a moment ago.
+
+    The death signal survives the exec into bwrap. Without the check after it, a worker
+    killed while this launcher was still starting would leave an orphan kernel behind.
+    """
+    PR_SET_PDEATHSIG = 1
+    ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+    worker = os.environ.get("JPY_PARENT_PID")
+    if worker and os.getppid() != int(worker):
+        sys.exit("the grading worker that started this kernel is gone")
+
+
 def limit_resources(memory_limit: int) -> None:
     """Cap this process and its children: address space, file size, no core dumps."""
     resource.setrlimit(resource.RLIMIT_AS, (memory_limit, memory_limit))
@@ -125,6 +140,7 @@ def main(argv=None) -> None:
     parser.add_argument("--memory-limit", type=int, default=DEFAULT_MEMORY_LIMIT)
     parser.add_argument("-f", dest="connection_file", required=True)
     args = parser.parse_args(argv)
+    tie_to_worker()
     check_available()
     command = bwrap_command(args.connection_file, os.getcwd())
     limit_resources(args.memory_limit)
