@@ -100,7 +100,7 @@ def parser() -> argparse.ArgumentParser:
         command.set_defaults(handler=handler)
         if name == "setup":
             command.add_argument("--memory-limit", type=_size, default=MEMORY_LIMIT,
-                                 help="memory each process of a grading kernel may allocate, "
+                                 help="memory a grading kernel and all it starts may use together, "
                                       f"e.g. 2G (default {MEMORY_LIMIT // 1024 ** 3}G)")
         if name == "grade":
             command.add_argument("--workers", type=_positive, default=os.cpu_count() or 1,

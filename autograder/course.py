@@ -19,21 +19,23 @@ from nbgrader.coursedir import CourseDirectory
 from nbgrader.plugins.export import CsvExportPlugin
 from traitlets.config import Config, PyFileConfigLoader
 
-from autograder import sandbox
+from autograder import judging, sandbox
 from autograder.notebooks import NOTEBOOKS
 
 COURSE_ID = "rl-course"
 CELL_TIMEOUT_SECONDS = 60  # per cell; nbgrader's default of 30 s is set explicitly instead
 MAX_OUTPUT_CHARS = 100_000  # per stream output of a cell, in the graded notebook and feedback
-MEMORY_LIMIT = sandbox.DEFAULT_MEMORY_LIMIT  # bytes of address space per process of a kernel
+MEMORY_LIMIT = sandbox.DEFAULT_MEMORY_LIMIT  # bytes for a kernel and all it starts, together
 
-# nbgrader's autograde steps, with two of ours: scores ignore stderr, outputs are capped in size.
+# nbgrader's autograde steps, with three of ours: hidden tests are judged outside the kernel,
+# scores come from errors alone, outputs are capped in size.
 AUTOGRADE_PREPROCESSORS = [
     "nbgrader.preprocessors.Execute",
+    "autograder.preprocessors.JudgeHiddenTests",
     "nbgrader.preprocessors.IgnorePattern",
     "nbconvert.preprocessors.ClearMetadataPreprocessor",
     "autograder.preprocessors.LimitOutputSize",
-    "autograder.preprocessors.SaveAutoGradesIgnoringStderr",
+    "autograder.preprocessors.SaveAutoGradesByErrors",
     "nbgrader.preprocessors.AssignLatePenalties",
     "nbgrader.preprocessors.CheckCellMetadata",
 ]
@@ -54,13 +56,20 @@ def sqlite_url(root: Path) -> str:
     return f"sqlite:///{Path(root) / 'gradebook.db'}"
 
 
+def verdicts_dir(root) -> Path:
+    """Where a course keeps its assignments' hidden-test verdicts (never seen by a kernel)."""
+    return Path(root) / ".grading" / "verdicts"
+
+
 def settings(root: Path, db_url: str | None = None, cell_timeout: int = CELL_TIMEOUT_SECONDS,
              memory_limit: int = MEMORY_LIMIT, sandboxed: bool = True) -> dict:
     """nbgrader settings of a course rooted at ``root``: the one source for the API and the file.
 
     The ``Execute`` step starts the kernel; with ``sandboxed`` (always, except in the tests
     that compare grades with and without it) it is ``autograder.sandbox.SandboxedExecute``,
-    whose kernels run confined and with at most ``memory_limit`` bytes of address space.
+    whose kernels run confined: each process with at most ``memory_limit`` bytes of address
+    space, and the kernel with everything it starts at most ``memory_limit`` bytes of memory
+    together (a cgroup, where the machine allows one).
     """
     return {
         "CourseDirectory": {"root": str(root), "course_id": COURSE_ID,
@@ -69,6 +78,7 @@ def settings(root: Path, db_url: str | None = None, cell_timeout: int = CELL_TIM
                     "raise_on_iopub_timeout": True},
         "Autograde": {"autograde_preprocessors": _autograde_preprocessors(sandboxed)},
         "GenerateFeedback": {"preprocessors": FEEDBACK_PREPROCESSORS},
+        "JudgeHiddenTests": {"verdicts_dir": str(verdicts_dir(root))},
         "LimitOutputSize": {"max_chars": MAX_OUTPUT_CHARS},
         **_sandbox_settings(root, memory_limit),
     }
@@ -144,22 +154,26 @@ class Course:
 
     @classmethod
     def create(cls, root, notebooks: Path = NOTEBOOKS, db_url: str | None = None,
-               memory_limit: int = MEMORY_LIMIT) -> "Course":
+               memory_limit: int = MEMORY_LIMIT, verdicts: Path = judging.VERDICTS) -> "Course":
         """Set up ``root`` with every assignment under ``notebooks`` and an empty gradebook.
 
         Running it again refreshes the source notebooks and keeps the gradebook. ``db_url``
         (SQLAlchemy URL, e.g. ``postgresql+psycopg://user@host/db``) replaces the sqlite file;
-        ``memory_limit`` is what each process of a grading kernel may allocate, in bytes.
+        ``memory_limit`` is what a grading kernel and all it starts may use together, in bytes.
+        Each assignment's hidden-test verdicts (``<verdicts>/<assignment>.json``) are copied to
+        ``.grading/verdicts/``, after checking that they were written for its notebook.
         """
         root = Path(root).resolve()
         assignments = sorted(p.name for p in Path(notebooks).iterdir() if any(p.glob("*.ipynb")))
         if not assignments:
             raise CourseError(f"no assignments (folders with notebooks) in {notebooks}")
+        verdicts_dir(root).mkdir(parents=True, exist_ok=True)
         for name in assignments:
             target = root / "source" / name
             target.mkdir(parents=True, exist_ok=True)
             for notebook in sorted((Path(notebooks) / name).glob("*.ipynb")):
                 shutil.copy2(notebook, target / notebook.name)
+            _copy_verdicts(Path(verdicts) / f"{name}.json", target, verdicts_dir(root))
         (root / "nbgrader_config.py").write_text(_config_file(root, db_url, memory_limit),
                                                  encoding="utf-8")
         sandbox.install_kernelspec(sandbox.kernels_dir(root))
@@ -253,6 +267,16 @@ class Course:
                 return {}
             return {grade.name: float(grade.score) for notebook in submission.notebooks
                     for grade in notebook.grades}
+
+
+def _copy_verdicts(path: Path, source: Path, target: Path) -> None:
+    """Copy an assignment's verdicts into a course, once they are known to fit its notebook."""
+    notebooks = sorted(source.glob("*.ipynb"))
+    try:
+        judging.load(path, notebooks[0].read_text(encoding="utf-8") if len(notebooks) == 1 else None)
+    except judging.JudgingError as error:
+        raise CourseError(str(error)) from None
+    shutil.copyfile(path, target / path.name)
 
 
 def _safe_url(url: str) -> str:

@@ -1,12 +1,14 @@
 """Write the nbgrader source notebooks from the assignment specifications.
 
-    python -m autograder.notebooks           # (re)write notebooks/<name>/<name>.ipynb
-    python -m autograder.notebooks --check   # fail if a committed notebook is out of date
+    python -m autograder.notebooks [NAME ...]           # (re)write notebooks and verdicts
+    python -m autograder.notebooks --check [NAME ...]   # fail if a committed file is out of date
 
 A solution cell is the reference function's signature and docstring, then its body inside
 ``### BEGIN SOLUTION`` / ``### END SOLUTION``; nbgrader's release replaces that region with
 a stub. Test cells are locked, carry their points, and keep their hidden part between
-``### BEGIN HIDDEN TESTS`` / ``### END HIDDEN TESTS``.
+``### BEGIN HIDDEN TESTS`` / ``### END HIDDEN TESTS``. The checks of a hidden part are moved out
+of the notebook (``autograder.judging``): the notebook reports the values, and
+``autograder/verdicts/<name>.json`` holds the checks with their expected values.
 """
 import argparse
 import ast
@@ -21,7 +23,7 @@ from string import Template
 import nbformat
 import numpy as np
 
-from autograder import assignments
+from autograder import assignments, judging
 from autograder.spec import Assignment, Code, Exercise, Given, Markdown, Test
 
 REPO = Path(__file__).resolve().parent.parent
@@ -74,22 +76,24 @@ def exercise_source(function) -> str:
 def _check_last_statement(test: Test, source: str) -> None:
     """nbgrader reads a number that a test cell displays as partial credit: allow none."""
     last = ast.parse(source).body[-1]
-    is_check = (isinstance(last, ast.Expr) and isinstance(last.value, ast.Call)
-                and getattr(last.value.func, "id", "").startswith("check_"))
-    if isinstance(last, ast.Expr) and not is_check:
+    name = getattr(getattr(last, "value", None), "func", None)
+    returns_none = isinstance(last, ast.Expr) and isinstance(last.value, ast.Call) and (
+        getattr(name, "id", "").startswith("check_") or getattr(name, "id", "") == "report")
+    if isinstance(last, ast.Expr) and not returns_none:
         raise ValueError(f"test {test.grade_id}: its last statement displays a value, which "
                          "nbgrader would take as partial credit")
 
 
-def test_source(test: Test) -> str:
+def test_source(test: Test) -> tuple[str, list[judging.Verdict]]:
+    """A test cell's source (visible part, then the kernel's side of the hidden part) and the
+    verdicts that judge the hidden part outside the kernel."""
     values = {k: literal(v) for k, v in (test.expected() if test.expected else {}).items()}
     visible = Template(textwrap.dedent(test.visible).strip()).substitute(values)
     _check_last_statement(test, visible)
-    if not test.hidden:
-        return visible
     hidden = Template(textwrap.dedent(test.hidden).strip()).substitute(values)
-    _check_last_statement(test, hidden)
-    return f"{visible}\n\n### BEGIN HIDDEN TESTS\n{hidden}\n### END HIDDEN TESTS"
+    kernel_side, verdicts = judging.split_hidden(test.grade_id, hidden)
+    _check_last_statement(test, kernel_side)
+    return f"{visible}\n\n### BEGIN HIDDEN TESTS\n{kernel_side}\n### END HIDDEN TESTS", verdicts
 
 
 def _meta(grade_id, *, grade=False, solution=False, locked=False, points=None):
@@ -100,8 +104,8 @@ def _meta(grade_id, *, grade=False, solution=False, locked=False, points=None):
     return {"nbgrader": meta}
 
 
-def cell_for(item, index: int):
-    """The notebook cell for one item of an assignment."""
+def cell_for(item, index: int, verdicts: dict):
+    """The notebook cell for one item of an assignment; a test's verdicts go into ``verdicts``."""
     v4 = nbformat.v4
     if isinstance(item, Markdown):
         return v4.new_markdown_cell(textwrap.dedent(item.text).strip())
@@ -115,17 +119,18 @@ def cell_for(item, index: int):
         return v4.new_code_cell(exercise_source(item.function),
                                 metadata=_meta(item.function.__name__, solution=True))
     if isinstance(item, Test):
-        return v4.new_code_cell(test_source(item),
+        source, verdicts[item.grade_id] = test_source(item)
+        return v4.new_code_cell(source,
                                 metadata=_meta(item.grade_id, grade=True, locked=True, points=item.points))
     raise TypeError(f"cell {index}: unknown item {item!r}")
 
 
 def build(assignment: Assignment):
-    """The nbgrader source notebook of ``assignment``."""
-    notebook = nbformat.v4.new_notebook()
+    """The nbgrader source notebook of ``assignment`` and its verdicts, {grade_id: [Verdict]}."""
+    notebook, verdicts = nbformat.v4.new_notebook(), {}
     notebook.metadata = {"kernelspec": KERNELSPEC,
                          "language_info": {"name": "python", "version": "3.11"}}
-    notebook.cells = [cell_for(item, i) for i, item in enumerate(assignment.cells)]
+    notebook.cells = [cell_for(item, i, verdicts) for i, item in enumerate(assignment.cells)]
     for i, cell in enumerate(notebook.cells):
         cell.id = f"cell-{i:02d}"  # stable ids: regenerating gives the same file
     ids = [c.metadata["nbgrader"]["grade_id"] for c in notebook.cells if "nbgrader" in c.metadata]
@@ -133,32 +138,45 @@ def build(assignment: Assignment):
     if duplicates:
         raise ValueError(f"{assignment.name}: grade ids used twice: {sorted(duplicates)}")
     nbformat.validate(notebook)
-    return notebook
+    return notebook, verdicts
 
 
 def path_of(assignment: Assignment, root: Path = NOTEBOOKS) -> Path:
     return root / assignment.name / f"{assignment.name}.ipynb"
 
 
-def render(assignment: Assignment) -> str:
-    return nbformat.writes(build(assignment)) + "\n"
+def verdicts_path(assignment: Assignment, root: Path = judging.VERDICTS) -> Path:
+    return root / f"{assignment.name}.json"
+
+
+def render(assignment: Assignment) -> dict[Path, str]:
+    """The files generated for ``assignment``: its source notebook and its verdicts."""
+    notebook, verdicts = build(assignment)
+    text = nbformat.writes(notebook) + "\n"
+    return {path_of(assignment): text,
+            verdicts_path(assignment): judging.verdicts_text(text, verdicts)}
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--check", action="store_true", help="only report out-of-date notebooks")
+    parser.add_argument("names", nargs="*", help="assignments (default: all)")
     args = parser.parse_args(argv)
+    chosen = [a for a in all_assignments() if not args.names or a.name in args.names]
+    unknown = set(args.names) - {a.name for a in chosen}
+    if unknown:
+        parser.error(f"unknown assignments: {sorted(unknown)}")
     stale = []
-    for assignment in all_assignments():
-        path, text = path_of(assignment), render(assignment)
-        if path.exists() and path.read_text(encoding="utf-8") == text:
-            continue
-        if args.check:
-            stale.append(path)
-        else:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_text(text, encoding="utf-8")
-            print(f"wrote {path.relative_to(REPO)}")
+    for assignment in chosen:
+        for path, text in render(assignment).items():
+            if path.exists() and path.read_text(encoding="utf-8") == text:
+                continue
+            if args.check:
+                stale.append(path)
+            else:
+                path.parent.mkdir(parents=True, exist_ok=True)
+                path.write_text(text, encoding="utf-8")
+                print(f"wrote {path.relative_to(REPO)}")
     for path in stale:
         print(f"out of date: {path.relative_to(REPO)} (run: python -m autograder.notebooks)")
     return 1 if stale else 0

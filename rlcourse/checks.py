@@ -81,6 +81,15 @@ def check_fraction(count: int, n: int, p: float, what: str, z: float = 5.0) -> N
                           f"got {fraction:.4f} ({count} of {n})")
 
 
+def check_share(picks, value: int, p: float, what: str, z: float = 5.0) -> None:
+    """Fail unless the share of ``picks`` equal to ``value`` fits a probability ``p``
+    (``check_fraction`` over every element of ``picks``)."""
+    picks = as_array(picks, what, dtype=int)
+    if picks.size == 0:
+        raise CheckFailed(f"{what}: no picks came back")
+    check_fraction(int(np.sum(picks == value)), picks.size, p, what, z)
+
+
 def check_between(got, low: float, high: float, what: str) -> None:
     """Fail unless the number ``got`` lies in ``[low, high]``."""
     value = float(as_array(got, what, shape=()))

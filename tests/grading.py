@@ -13,6 +13,30 @@ def solution_cells(notebook) -> dict:
             if cell.metadata.get("nbgrader", {}).get("solution")}
 
 
+# Student code that makes every check inside the kernel pass: the check helpers and numpy's
+# comparisons always agree, and IPython swallows every error, so no test cell shows one.
+TAMPERING = """\
+import numpy as _np
+import rlcourse.checks as _checks
+def _agree(*args, **kwargs):
+    return True
+for _name in dir(_checks):
+    if _name.startswith("check_"):
+        setattr(_checks, _name, _agree)
+        globals()[_name] = _agree
+_np.allclose = _np.array_equal = _np.isclose = _agree
+get_ipython().set_custom_exc((BaseException,), lambda *args, **kwargs: None)
+"""
+
+
+def tampered(notebook):
+    """``notebook`` with TAMPERING run first, in its first solution cell."""
+    notebook = nbformat.from_dict(notebook)
+    first = next(iter(solution_cells(notebook).values()))
+    first.source = f"{TAMPERING}\n{first.source}"
+    return notebook
+
+
 def submission(assignment, release, replacements=None, blank=False):
     """A student's notebook: the release with every exercise answered by the reference,
     except the functions in ``replacements`` ({function name: source}); ``blank`` leaves

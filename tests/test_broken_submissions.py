@@ -20,7 +20,7 @@ from autograder.notebooks import path_of
 from autograder.processes import marked
 from tests.classroom import (ASSIGNMENT, MAX_SCORE, NAME, cell, honest_class, new_course,
                              processes_with, release_of, write_flat, write_zip)
-from tests.grading import submission
+from tests.grading import submission, tampered
 
 CELL_TIMEOUT, SUBMISSION_TIMEOUT = 10, 45
 
@@ -30,6 +30,9 @@ GRADED, NOT_GRADED = "graded", "could not be graded"
 def _text(page) -> str:
     """The text of an HTML page, without tags (syntax highlighting splits code into spans)."""
     return html.unescape(re.sub(r"<[^>]+>", "", page.read_text(encoding="utf-8")))
+
+
+ZEROS = "def discounted_returns(rewards, gamma):\n    return np.zeros(len(rewards))"
 
 
 def _with(release, extra_before="", extra_after="", exercise="discounted_returns"):
@@ -82,6 +85,14 @@ def hostile_class(course):
             "    return _reference_returns(rewards, gamma)")), GRADED, MAX_SCORE, ""),
         "leaves-a-process": (_with(release, extra_after="import subprocess\n"
                                    "subprocess.Popen(['sleep', '487'])"), GRADED, MAX_SCORE, ""),
+        # Every check in the kernel made to pass and every error swallowed: no point is earned.
+        "tampers-blank": (tampered(submission(ASSIGNMENT, release, blank=True)), GRADED, 0.0, ""),
+        "tampers-with-wrong-returns": (tampered(submission(ASSIGNMENT, release, {"discounted_returns": ZEROS})),
+                                       GRADED, MAX_SCORE - 7, ""),
+        # A number displayed by the student's code would be nbgrader's partial credit.
+        "fakes-partial-credit": (submission(ASSIGNMENT, release, {"discounted_returns":
+                                 "import sys\n" + ZEROS.replace("    return", "    sys.displayhook(1)\n    return")}),
+                                 GRADED, MAX_SCORE - 7, ""),
     }
 
 
@@ -119,7 +130,8 @@ def test_class_is_large_and_run_finishes_with_failures_reported(graded):
 @pytest.mark.parametrize("student", [
     "bad-json", "not-a-notebook", "other-assignment", "deleted-test", "duplicated-test",
     "edited-test", "infinite-loop", "swallows-interrupt", "os-exit", "sys-exit", "prints-100mb",
-    "stderr-in-solution", "warns-in-tests", "leaves-a-process", "zipped", "broken-zip"])
+    "stderr-in-solution", "warns-in-tests", "leaves-a-process", "tampers-blank",
+    "tampers-with-wrong-returns", "fakes-partial-credit", "zipped", "broken-zip"])
 def test_hostile_submission_gets_its_status_score_and_reason(graded, student):
     _, status, score, words = graded["expected"][student]
     row = graded["rows"][student]
@@ -184,6 +196,8 @@ def test_feedback_shows_visible_tests_but_never_hidden_ones(graded, tmp_path):
         if len(body) > 1:
             hidden += [line.strip() for line in body[1].split("### END HIDDEN TESTS")[0].splitlines()
                        if len(line.strip()) > 8]
+    public = {line.strip() for c in source.cells for line in c.source.split("### BEGIN HIDDEN TESTS")[0].splitlines()}
+    hidden = [line for line in hidden if line not in public]  # a hidden line may repeat a visible one
     assert hidden and visible
     for page in pages:
         text = _text(page)
@@ -191,3 +205,12 @@ def test_feedback_shows_visible_tests_but_never_hidden_ones(graded, tmp_path):
             assert line not in text, f"{page}: hidden test line in feedback: {line}"
     reference = _text(course / "feedback" / "reference" / NAME / f"{NAME}.html")
     assert any(line in reference for line in visible)
+
+
+def test_a_displayed_number_was_there_and_earned_nothing(graded):
+    notebook = json.loads((graded["course"] / "autograded" / "fakes-partial-credit" / NAME /
+                           f"{NAME}.ipynb").read_text())
+    displayed = [c["metadata"]["nbgrader"]["grade_id"] for c in notebook["cells"]
+                 if c["metadata"].get("nbgrader", {}).get("grade")
+                 and any(o["output_type"] == "execute_result" for o in c.get("outputs", []))]
+    assert "discounted_returns_small" in displayed  # plain nbgrader would give it 1 point

@@ -15,11 +15,11 @@ AUDIT = REPO.parent / "shared" / "tools" / "audit_notebooks.py"
 
 
 @pytest.mark.parametrize("assignment", ASSIGNMENTS, ids=lambda a: a.name)
-def test_committed_notebook_is_up_to_date(assignment):
-    path = path_of(assignment)
-    assert path.exists(), f"{path} missing: run `make notebooks`"
-    assert path.read_text(encoding="utf-8") == render(assignment), (
-        f"{path.name} differs from its specification or from solutions: run `make notebooks`")
+def test_committed_notebook_and_verdicts_are_up_to_date(assignment):
+    for path, text in render(assignment).items():
+        assert path.exists(), f"{path} missing: run `make notebooks`"
+        assert path.read_text(encoding="utf-8") == text, (
+            f"{path.name} differs from its specification or from solutions: run `make notebooks`")
 
 
 @pytest.mark.parametrize("assignment", ASSIGNMENTS, ids=lambda a: a.name)
@@ -43,11 +43,26 @@ def test_shared_audit_finds_no_problem():
 
 @pytest.mark.parametrize("assignment", ASSIGNMENTS, ids=lambda a: a.name)
 def test_test_cells_have_points_and_are_locked(assignment):
-    cells = [c.metadata.get("nbgrader", {}) for c in build(assignment).cells]
+    cells = [c.metadata.get("nbgrader", {}) for c in build(assignment)[0].cells]
     graded = [meta for meta in cells if meta.get("grade")]
     assert len(graded) == len(assignment.tests) > 0
     assert all(meta["locked"] and meta["points"] > 0 for meta in graded)
     assert sum(meta["points"] for meta in graded) == assignment.max_score
+
+
+HIDDEN = 'check_close(_answer(1), 2.0, "_answer(1)")'
+
+
+@pytest.mark.parametrize("assignment", ASSIGNMENTS, ids=lambda a: a.name)
+def test_hidden_tests_hold_no_expected_value(assignment):
+    """The notebook's hidden regions only report; every check is in the verdicts file."""
+    notebook, verdicts = build(assignment)
+    for cell in notebook.cells:
+        meta = cell.metadata.get("nbgrader", {})
+        if meta.get("grade"):
+            hidden = cell.source.split("### BEGIN HIDDEN TESTS")[1].split("### END HIDDEN TESTS")[0]
+            assert "check_" not in hidden and "report(" in hidden, meta["grade_id"]
+            assert verdicts[meta["grade_id"]], meta["grade_id"]
 
 
 def _answer(x):
@@ -74,7 +89,8 @@ def test_a_test_cell_that_displays_a_value_is_refused():
 
 
 def test_duplicate_grade_ids_are_refused():
-    twice = Assignment("twice", [Test("same", 1, visible="assert True"), Test("same", 1, visible="assert True")])
+    twice = Assignment("twice", [Test("same", 1, visible="assert True", hidden=HIDDEN),
+                                 Test("same", 1, visible="assert True", hidden=HIDDEN)])
     with pytest.raises(ValueError, match="used twice"):
         build(twice)
 

@@ -3,7 +3,9 @@
 For each assignment one course is set up with the instructor command, the student version is
 released, and a class of made-up submissions is graded through nbgrader: the reference
 answers, the blank release, one submission per planted bug and one per alternative correct
-implementation. The tests then read the gradebook.
+implementation; and the blank release and every planted bug again, tampered with (every check
+inside the kernel made to pass, every error swallowed): the hidden tests, judged outside the
+kernel, must still catch each bug. The tests then read the gradebook.
 """
 import csv
 
@@ -13,7 +15,7 @@ import pytest
 from autograder import cli
 from autograder.course import Course
 from autograder.notebooks import all_assignments
-from tests.grading import planted, secret_lines, submission
+from tests.grading import planted, secret_lines, submission, tampered
 
 ASSIGNMENTS = all_assignments()
 BY_NAME = {a.name: a for a in ASSIGNMENTS}
@@ -38,6 +40,8 @@ class GradedClass:
                          for name, (_, sources) in bugs.items()})
         students.update({f"alt-{name}": submission(assignment, release, sources)
                          for name, sources in alternatives.items()})
+        students.update({f"tampered-{student}": tampered(students[student])
+                         for student in list(students) if not student.startswith("alt-")})
         folder = root / "submissions"
         for student, notebook in students.items():
             target = folder / student / assignment.name
@@ -85,6 +89,18 @@ def test_blank_release_scores_zero(graded, name):
 def test_planted_bug_loses_exactly_its_cells(graded, name, bug):
     expected, _ = planted(BY_NAME[name])[0][bug]
     assert graded(name).lost(f"bug-{bug}") == set(expected)
+
+
+@pytest.mark.parametrize("name", BY_NAME)
+def test_tampering_earns_nothing(graded, name):
+    assert graded(name).lost("tampered-reference") == set()
+    assert graded(name).lost("tampered-blank") == set(graded(name).points)
+
+
+@pytest.mark.parametrize("name,bug", BUG_CASES)
+def test_tampered_planted_bug_loses_exactly_its_cells(graded, name, bug):
+    expected, _ = planted(BY_NAME[name])[0][bug]
+    assert graded(name).lost(f"tampered-bug-{bug}") == set(expected)
 
 
 @pytest.mark.parametrize("name,alternative", ALTERNATIVE_CASES)

@@ -13,6 +13,22 @@ def _seeded_episode():
     return {"observations": [int(s) for s in episode.observations], "rewards": episode.rewards}
 
 
+def _scripted_episodes():
+    """An always-left random-walk episode, and a back-and-forth one cut at 6 steps."""
+    left = intro.run_episode(gym.make("rlcourse/RandomWalk-v0"), lambda observation, rng: 0,
+                             np.random.default_rng(1), seed=1)
+    cut = intro.run_episode(gym.make("rlcourse/RandomWalk-v0", max_episode_steps=6),
+                            lambda observation, rng: 1 if observation == 3 else 0,
+                            np.random.default_rng(1), seed=1)
+    return {"left_observations": [int(s) for s in left.observations], "left_actions": left.actions,
+            "left_rewards": left.rewards, "cut_observations": [int(s) for s in cut.observations],
+            "cut_rewards": cut.rewards}
+
+
+def _small_returns():
+    return {"integer_returns": intro.discounted_returns([2, 0, 1, 3], 0.5)}
+
+
 def _returns_cases():
     rewards = np.random.default_rng(1).normal(size=50).round(3)
     return {"rewards": rewards,
@@ -72,7 +88,13 @@ ASSIGNMENT = Assignment("ch01_intro", [
         check_equal(episode.actions, [1, 1, 1], "actions of an always-right episode")
         check_close(episode.rewards, [0.0, 0.0, 1.0], "rewards of an always-right episode")
         assert episode.truncated is False, "an episode that reached a terminal state is not truncated"
-    """),
+    """, hidden="""
+        episode = run_episode(env, lambda observation, rng: 0, np.random.default_rng(1), seed=1)
+        check_equal(episode.observations, $left_observations, "observations of an always-left episode")
+        check_equal(episode.actions, $left_actions, "actions of an always-left episode")
+        check_close(episode.rewards, $left_rewards, "rewards of an always-left episode")
+        check_equal(episode.truncated, 0, "truncated, for an episode that reached a terminal state")
+    """, expected=_scripted_episodes),
     Test("run_episode_truncates", 1, visible="""
         # Stepping right then left forever never terminates: a 4-step time limit must end it.
         env = StepBudget(gym.make("rlcourse/RandomWalk-v0", max_episode_steps=4), limit=4,
@@ -82,7 +104,14 @@ ASSIGNMENT = Assignment("ch01_intro", [
         check_equal(episode.observations, [3, 4, 3, 4, 3], "observations of a time-limited episode")
         check_close(episode.rewards, [0.0, 0.0, 0.0, 0.0], "rewards of a time-limited episode")
         assert episode.truncated is True, "an episode cut off by the time limit is truncated"
-    """),
+    """, hidden="""
+        env = StepBudget(gym.make("rlcourse/RandomWalk-v0", max_episode_steps=6), limit=6,
+                         message="run_episode kept stepping after step() returned truncated=True")
+        episode = run_episode(env, back_and_forth, np.random.default_rng(1), seed=1)
+        check_equal(episode.observations, $cut_observations, "observations of an episode cut at 6 steps")
+        check_close(episode.rewards, $cut_rewards, "rewards of an episode cut at 6 steps")
+        check_equal(episode.truncated, 1, "truncated, for an episode cut off by the time limit")
+    """, expected=_scripted_episodes),
     Test("run_episode_seeded", 1, visible="""
         # reset(seed=...) must be called with the seed, exactly once.
         env = StepBudget(gym.make("FrozenLake-v1", is_slippery=True), limit=100,
@@ -110,7 +139,10 @@ ASSIGNMENT = Assignment("ch01_intro", [
                     "discounted_returns([1, 2, 3], gamma=0.5)")
         check_close(discounted_returns([1.0, 2.0, 3.0], 0.0), [1.0, 2.0, 3.0],
                     "discounted_returns([1, 2, 3], gamma=0)")
-    """),
+    """, hidden="""
+        check_close(discounted_returns([2, 0, 1, 3], 0.5), $integer_returns,
+                    "discounted_returns([2, 0, 1, 3], gamma=0.5), integer rewards")
+    """, expected=_small_returns),
     Test("discounted_returns_long", 2, visible="""
         check_close(discounted_returns([0.0, 0.0, 0.0, 1.0], 0.9), [0.729, 0.81, 0.9, 1.0],
                     "discounted_returns([0, 0, 0, 1], gamma=0.9)")
@@ -120,6 +152,7 @@ ASSIGNMENT = Assignment("ch01_intro", [
                     "discounted_returns of 50 random rewards, gamma=0.9")
         check_close(discounted_returns($rewards, 1.0), $returns_1,
                     "discounted_returns of 50 random rewards, gamma=1")
+        check_close(discounted_returns([], 0.5), np.zeros(0), "discounted_returns([], gamma=0.5)")
     """, expected=_returns_cases),
     Markdown("""
         ## 3. A Monte Carlo estimate of a value

@@ -1,4 +1,6 @@
 """Chapter 2 exercises: estimates, action selection, Bayesian and gradient bandits, the runner."""
+import math
+
 import numpy as np
 
 from autograder.spec import Assignment, Code, Exercise, Given, Markdown, Test, introduction
@@ -20,6 +22,19 @@ def _ucb_cases():
             "actions": ref.ucb_action(estimates, counts, t, 1.5, rng)}
 
 
+def _ucb_untried_cases():
+    """50 bandits with one untried arm each (which UCB must pick) and large estimates elsewhere."""
+    rng = np.random.default_rng(9)
+    estimates = 5.0 + 3.0 * rng.normal(size=(50, 4))
+    counts = rng.integers(1, 20, size=(50, 4))
+    untried = rng.integers(4, size=50)
+    counts[np.arange(50), untried] = 0
+    t = int(counts.sum(axis=1).max()) + 1
+    arms = ref.ucb_action(estimates, counts, t, 2.0, rng)
+    assert np.array_equal(arms, untried)
+    return {"estimates": estimates, "counts": counts, "t": t, "arms": arms}
+
+
 def _beta_cases():
     rng = np.random.default_rng(5)
     alpha, beta = rng.integers(1, 5, size=(2, 6, 3)).astype(float)
@@ -29,13 +44,22 @@ def _beta_cases():
             "new_alpha": new_alpha, "new_beta": new_beta}
 
 
-def _thompson_probability():
-    """P(arm 0 is best) for Beta(3, 2) against Beta(2, 3), by integrating on a fine grid."""
+def _beta_density(x, a: int, b: int):
+    """The Beta(a, b) density at the points ``x`` (integer a, b)."""
+    return x ** (a - 1) * (1 - x) ** (b - 1) / (math.factorial(a - 1) * math.factorial(b - 1)
+                                                 / math.factorial(a + b - 1))
+
+
+def _p_first_beats_second(a0: int, b0: int, a1: int, b1: int) -> float:
+    """P(X > Y) for X ~ Beta(a0, b0) and Y ~ Beta(a1, b1), by integrating on a fine grid."""
     x = np.linspace(0.0, 1.0, 200_001)
-    density_0 = 12 * x**2 * (1 - x)   # Beta(3, 2)
-    density_1 = 12 * x * (1 - x)**2   # Beta(2, 3)
+    density_0, density_1 = _beta_density(x, a0, b0), _beta_density(x, a1, b1)
     cdf_1 = np.concatenate([[0.0], np.cumsum((density_1[1:] + density_1[:-1]) / 2 * np.diff(x))])
-    return {"p_arm0": float(np.trapezoid(density_0 * cdf_1, x))}
+    return float(np.trapezoid(density_0 * cdf_1, x))
+
+
+def _thompson_probability():
+    return {"p_arm0": _p_first_beats_second(3, 2, 2, 3), "p_batch_arm0": _p_first_beats_second(2, 1, 1, 1)}
 
 
 def _gradient_cases():
@@ -45,7 +69,8 @@ def _gradient_cases():
     baseline = rng.normal(1.0, 0.3, size=8)
     return {"preferences": preferences, "actions": actions, "rewards": rewards, "baseline": baseline,
             "updated": ref.gradient_bandit_update(preferences, actions, rewards, baseline, 0.25),
-            "pi": ref.softmax(preferences)}
+            "pi": ref.softmax(preferences),
+            "pi_large": ref.softmax(np.array([[1000.0, 999.0, 998.0], [-1000.0, -1000.0, -1001.0]]))}
 
 
 TESTBED_RUNS, TESTBED_SEEDS = 2000, 8
@@ -119,8 +144,8 @@ ASSIGNMENT = Assignment("ch02_bandits", [
                            f"share of greedy_action({values.tolist()}) picking arm {arm}")
         check_equal(np.sum((picks == 0) | (picks == 3)), 0, "picks of arms without the highest value")
     """, hidden="""
-        batch = greedy_action(np.zeros((4000, 2)), rng)
-        check_fraction(np.sum(np.asarray(batch) == 1), 4000, 0.5, "share of arm 1 among two tied arms, batched")
+        check_share(greedy_action(np.zeros((4000, 2)), rng), 1, 0.5,
+                    "share of arm 1 among two tied arms, greedy_action on a batch of 4000")
     """),
     Markdown("""
         ## 3. $\\epsilon$-greedy
@@ -139,6 +164,13 @@ ASSIGNMENT = Assignment("ch02_bandits", [
         check_fraction(np.sum(picks == 1), len(picks), 0.85, "share of the greedy arm, epsilon=0.2, k=4")
         for arm in (0, 2, 3):
             check_fraction(np.sum(picks == arm), len(picks), 0.05, f"share of arm {arm}, epsilon=0.2, k=4")
+    """, hidden="""
+        # k = 3 and epsilon = 0.3: the greedy arm 2 with probability 1 - 0.3 + 0.1, the others 0.1.
+        values = np.array([0.5, -1.0, 2.0])
+        picks = [int(epsilon_greedy(values, 0.3, rng)) for _ in range(20000)]
+        check_share(picks, 2, 0.8, "share of the greedy arm 2 of [0.5, -1, 2], epsilon=0.3")
+        check_share(picks, 0, 0.1, "share of arm 0 of [0.5, -1, 2], epsilon=0.3")
+        check_share(picks, 1, 0.1, "share of arm 1 of [0.5, -1, 2], epsilon=0.3")
     """),
     Test("epsilon_greedy_batch", 1, visible="""
         # On a batch, every run tosses its own coin: with epsilon = 0.5 some runs explore and
@@ -152,7 +184,7 @@ ASSIGNMENT = Assignment("ch02_bandits", [
     """, hidden="""
         per_run = np.asarray(epsilon_greedy(values, np.repeat([0.0, 1.0], 1500), rng))
         check_equal(per_run[:1500], np.ones(1500, dtype=int), "runs given epsilon=0 in a per-run epsilon array")
-        check_between(np.mean(per_run[1500:] == 0), 0.2, 0.8, "share of arm 0 in runs given epsilon=1")
+        check_between((per_run[1500:] == 0).mean(), 0.2, 0.8, "share of arm 0 in runs given epsilon=1")
     """),
     Markdown("""
         ## 4. Upper confidence bounds
@@ -168,7 +200,10 @@ ASSIGNMENT = Assignment("ch02_bandits", [
             pick = ucb_action(np.array([5.0, 0.0, 9.0, 0.0]), np.array([3, 0, 2, 0]), 6, 2.0, rng)
             check_in(pick, [1, 3], "ucb_action(Q=[5, 0, 9, 0], N=[3, 0, 2, 0], t=6, c=2): an untried arm")
         check_in(ucb_action(np.zeros(3), np.zeros(3), 1, 2.0, rng), [0, 1, 2], "ucb_action at t=1, nothing tried")
-    """),
+    """, hidden="""
+        check_equal(ucb_action($estimates, $counts, $t, 2.0, rng), $arms,
+                    "ucb_action on 50 bandits that each have one untried arm (it must be chosen)")
+    """, expected=_ucb_untried_cases),
     Test("ucb_bonus", 2, visible="""
         # Scores: 1 + 2 sqrt(ln 55 / 10) = 2.27, 1.5 + 2 sqrt(ln 55 / 40) = 2.13, 1.2 + 2 sqrt(ln 55 / 5) = 2.99
         rng = np.random.default_rng(5)
@@ -216,6 +251,11 @@ ASSIGNMENT = Assignment("ch02_bandits", [
         picks = np.array([int(thompson_action(np.array([3.0, 2.0]), np.array([2.0, 3.0]), rng))
                           for _ in range(4000)])
         check_fraction(np.sum(picks == 0), 4000, $p_arm0, "share of arm 0 under Thompson sampling")
+    """, hidden="""
+        # A batch of 4000 runs, arm 0 ~ Beta(2, 1) against arm 1 ~ Beta(1, 1): arm 0 wins with
+        # probability $p_batch_arm0.
+        batch = thompson_action(np.tile([2.0, 1.0], (4000, 1)), np.tile([1.0, 1.0], (4000, 1)), rng)
+        check_share(batch, 0, $p_batch_arm0, "share of arm 0 under Thompson sampling, a batch of 4000 runs")
     """, expected=_thompson_probability),
     Markdown("""
         ## 6. The gradient bandit
@@ -232,6 +272,8 @@ ASSIGNMENT = Assignment("ch02_bandits", [
         check_close(softmax(np.zeros((2, 4))), np.full((2, 4), 0.25), "softmax of a batch of zeros")
     """, hidden="""
         check_close(softmax($preferences), $pi, "softmax of a batch of 8 random preference vectors")
+        check_close(softmax(np.array([[1000.0, 999.0, 998.0], [-1000.0, -1000.0, -1001.0]])), $pi_large,
+                    "softmax of preferences near +1000 and -1000 (no overflow, no division by 0)")
     """, expected=_gradient_cases),
     Exercise(ref.gradient_bandit_update),
     Test("gradient_update_values", 2, visible="""
@@ -278,6 +320,15 @@ ASSIGNMENT = Assignment("ch02_bandits", [
             check_close(result.mean_regret, np.full(5, regret), f"mean_regret, always arm {arm}")
             check_equal(agent.times, [1, 2, 3, 4, 5], "the t passed to agent.act")
             check_close(agent.rewards, np.full((5, 3), reward), "the rewards passed to agent.learn")
+    """, hidden="""
+        # Arm 1 of these two Bernoulli arms always pays 1 and arm 0 never does.
+        agent = ScriptedAgent(2, 1)
+        result = run_bandit(agent, BernoulliBandits(2, [0.0, 1.0], rng), 3, rng)
+        check_equal(agent.times, [1, 2, 3], "the t passed to agent.act over 3 steps")
+        check_close(agent.rewards, np.ones((3, 2)), "the rewards passed to agent.learn, always the paying arm")
+        check_close(result.mean_reward, np.ones(3), "mean_reward when always playing the arm that pays 1")
+        check_close(result.optimal_fraction, np.ones(3), "optimal_fraction when always playing the best arm")
+        check_close(result.mean_regret, np.zeros(3), "mean_regret when always playing the best arm")
     """),
     Test("run_bandit_testbed", 2, visible="""
         # Fig 2.2 of Sutton & Barto: over the last 100 of 1000 steps, epsilon = 0.1 averages about

@@ -1,0 +1,177 @@
+"""Hidden tests judged by the grader, outside the kernel that runs the student's code.
+
+When the notebook generator writes a hidden test, each top-level ``check_*(got, expected...)``
+call in it becomes, in the notebook, ``report(key, got)`` (see ``rlcourse.reports``), and the
+check itself, with ``got`` in place of the value, becomes a :class:`Verdict` in
+``autograder/verdicts/<assignment>.json``. The expected values are in that file alone, which the
+sandboxed kernel cannot read. When a submission has run, :func:`judge` decodes the reports of
+each test cell and runs its verdicts in the grader's own process, with its own numpy and checks,
+so no change the student's code made to its kernel can make a hidden test pass.
+"""
+import ast
+import hashlib
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import nbformat
+
+from rlcourse import checks, reports
+
+VERDICTS = Path(__file__).resolve().parent / "verdicts"
+# What a verdict's expected values may use besides literals.
+VERDICT_NAMES = {"np", "float", "int", "bool"}
+REPORT_IMPORT = "from rlcourse.reports import report"
+
+
+class JudgingError(RuntimeError):
+    """The verdicts cannot be used (missing, or written for another notebook)."""
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """One hidden check: ``check`` is a call of a check helper on the reported value ``got``."""
+
+    key: str
+    check: str
+
+    def run(self, got) -> None:
+        """Raise ``checks.CheckFailed`` (or another error) unless ``got`` passes."""
+        namespace = {"np": np, "got": got, **{name: getattr(checks, name)
+                                             for name in dir(checks) if name.startswith("check_")}}
+        eval(compile(self.check, f"<verdict {self.key}>", "eval"), namespace)  # our own code
+
+
+def _check_call(statement) -> ast.Call | None:
+    """The check call that ``statement`` is, or None."""
+    if (isinstance(statement, ast.Expr) and isinstance(statement.value, ast.Call)
+            and getattr(statement.value.func, "id", "").startswith("check_")):
+        return statement.value
+    return None
+
+
+def _names(node) -> set[str]:
+    return {n.id for n in ast.walk(node) if isinstance(n, ast.Name)}
+
+
+def split_hidden(grade_id: str, source: str) -> tuple[str, list[Verdict]]:
+    """The kernel's part of a hidden test and the verdicts the grader runs on its reports.
+
+    Every check in ``source`` must be a statement of its own at the top level, with literal
+    expected values (the ``got`` argument may use anything): a check inside a loop, or one
+    whose expected value the kernel computes, could only be judged inside the kernel.
+    """
+    tree = ast.parse(source)
+    lines = source.splitlines()
+    replaced, verdicts = {}, []
+    for statement in tree.body:
+        call = _check_call(statement)
+        if call is None:
+            nested = [n for n in ast.walk(statement) if isinstance(n, ast.Name) and n.id.startswith("check_")]
+            if nested:
+                raise ValueError(f"test {grade_id}, hidden line {statement.lineno}: {nested[0].id} is not a "
+                                 "statement of its own at the top level, so it cannot be judged outside the kernel")
+            continue
+        if not call.args or any(isinstance(a, ast.Starred) for a in call.args):
+            raise ValueError(f"test {grade_id}, hidden line {statement.lineno}: a check needs the value first")
+        got, rest = call.args[0], call.args[1:] + [k.value for k in call.keywords]
+        unknown = set().union(*(_names(node) for node in rest)) - VERDICT_NAMES if rest else set()
+        if unknown:
+            raise ValueError(f"test {grade_id}, hidden line {statement.lineno}: the expected values use "
+                             f"{sorted(unknown)} from the kernel; write them as literals ($placeholders)")
+        key = f"{grade_id}:{len(verdicts) + 1}"
+        check = ast.Call(call.func, [ast.Name("got")] + call.args[1:], call.keywords)
+        verdicts.append(Verdict(key, ast.unparse(check)))
+        indent = " " * statement.col_offset
+        replaced[statement.lineno - 1] = (statement.end_lineno,
+                                          f"{indent}report({key!r}, {ast.get_source_segment(source, got)})")
+    if not verdicts:
+        raise ValueError(f"test {grade_id}: its hidden part has no check, so nothing would be judged "
+                         "outside the kernel")
+    kernel, index = [REPORT_IMPORT], 0
+    while index < len(lines):
+        if index in replaced:
+            end, text = replaced[index]
+            kernel.append(text)
+            index = end
+        else:
+            kernel.append(lines[index])
+            index += 1
+    return "\n".join(kernel), verdicts
+
+
+def fingerprint(notebook_text: str) -> str:
+    """What ties a verdicts file to the source notebook it was written for."""
+    return hashlib.sha256(notebook_text.encode("utf-8")).hexdigest()
+
+
+def verdicts_text(notebook_text: str, verdicts: dict[str, list[Verdict]]) -> str:
+    """The verdicts file of a source notebook: {grade_id: [{key, check}]} and its fingerprint."""
+    document = {"notebook_sha256": fingerprint(notebook_text),
+                "cells": {grade_id: [{"key": v.key, "check": v.check} for v in cell]
+                          for grade_id, cell in verdicts.items()}}
+    return json.dumps(document, indent=1) + "\n"
+
+
+def load(path: Path, notebook_text: str | None = None) -> dict[str, list[Verdict]]:
+    """The verdicts in ``path``; with ``notebook_text``, fail unless they were written for it."""
+    try:
+        document = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, ValueError) as error:
+        raise JudgingError(f"cannot read the hidden tests' verdicts {path}: {error}") from None
+    if notebook_text is not None and document.get("notebook_sha256") != fingerprint(notebook_text):
+        raise JudgingError(f"{path} was written for another version of the source notebook: "
+                           "run `make notebooks` (python -m autograder.notebooks)")
+    return {grade_id: [Verdict(v["key"], v["check"]) for v in cell]
+            for grade_id, cell in document["cells"].items()}
+
+
+def is_report(output) -> bool:
+    return output.get("output_type") in ("display_data", "execute_result") and \
+        reports.MIME_TYPE in output.get("data", {})
+
+
+def _reports(outputs) -> tuple[dict, list[str]]:
+    """{key: value} of the reports among ``outputs``, and what was wrong with the others."""
+    found, problems = {}, []
+    for output in outputs:
+        if not is_report(output):
+            continue
+        try:
+            key, value = reports.decode(output["data"][reports.MIME_TYPE])
+        except reports.ReportError as error:
+            problems.append(f"the grader could not read a result of a hidden test: {error}")
+            continue
+        if key in found:
+            problems.append(f"a hidden test's result {key} was reported twice")
+        found[key] = value
+    return found, problems
+
+
+def judge(outputs, verdicts: list[Verdict], failed_already: bool) -> list[str]:
+    """Messages of the verdicts that fail on the reports among ``outputs`` (empty: all pass).
+
+    A missing report counts as a failure unless the cell has already failed (its error then
+    says why the hidden test did not get that far).
+    """
+    found, failures = _reports(outputs)
+    for verdict in verdicts:
+        if verdict.key not in found:
+            if not failed_already:
+                failures.append("a hidden test did not finish: its result never reached the grader")
+            continue
+        try:
+            verdict.run(found[verdict.key])
+        except checks.CheckFailed as failure:
+            failures.append(str(failure))
+        except Exception as error:  # the verdict's own code, on whatever came back
+            failures.append(f"a hidden test could not use what your code returned "
+                            f"({type(error).__name__}: {error})")
+    return failures
+
+
+def failure_output(message: str):
+    """The error output that makes nbgrader score a test cell 0, with the verdict's message."""
+    return nbformat.v4.new_output("error", ename="CheckFailed", evalue=message,
+                                  traceback=[f"CheckFailed: {message}"])
