@@ -11,7 +11,9 @@ Design:
   submission whose fingerprint is already in the status table is not graded again, so a re-run
   is idempotent and a killed run resumes where it stopped.
 - A submission gets ``submission_timeout`` seconds of wall time in all; past that its worker is
-  killed with every process the submission started, and a fresh worker takes over.
+  killed with every process the submission started, and a fresh worker takes over. What a
+  killed worker's kernel leaves behind (its private folder, its cgroup) is swept when a run or
+  a worker starts.
 """
 import fcntl
 import hashlib
@@ -36,6 +38,7 @@ from autograder.course import CourseError
 from autograder.processes import kill_marked
 from autograder.progress import Progress, summary_table
 from autograder.recording import recorder
+from autograder.sandbox import sweep_stale_kernels
 from autograder.submissions import STUDENT_ID, collect
 
 SUBMISSION_TIMEOUT_SECONDS = 900  # wall time for all cells of one submission together
@@ -255,6 +258,7 @@ def grade_class(course, assignment: str, folder, workers: int | None = None, for
     lock = _Lock(course.root / ".grading" / f"{assignment}.lock")
     try:
         kill_marked(_job_prefix(course, assignment))  # left over by a run killed with -9
+        sweep_stale_kernels()
         shutil.rmtree(course.root / ".grading" / assignment, ignore_errors=True)
         collected = collect(folder, course.root, assignment, notebook)
         source = (course.root / "source" / assignment / notebook).read_bytes()

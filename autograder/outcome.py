@@ -58,8 +58,31 @@ def reason_of_failure(error: str, log: str) -> str:
     return f"nbgrader failed: {lines[-1]}" if lines else "nbgrader failed without saying why"
 
 
-def outcome_of(step, graded_notebook: Path, cell_timeout: int) -> dict:
-    """status, reason and extra notes of one nbgrader autograde step."""
+def _size(size: int) -> str:
+    """Bytes in words: ``2 GiB``, ``1.5 GiB``, ``512 MiB``."""
+    for unit, factor in (("GiB", 1024 ** 3), ("MiB", 1024 ** 2)):
+        if size >= factor:
+            return f"{size / factor:.1f}".removesuffix(".0") + f" {unit}"
+    return f"{size} bytes"
+
+
+def out_of_memory_reason(memory_limit: int) -> str:
+    """Why a submission whose kernel went over its cgroup's ``memory_limit`` bytes was not graded."""
+    return (f"ran out of memory: the kernel and the processes it started used more than the "
+            f"{_size(memory_limit)} limit together, and were stopped")
+
+
+def outcome_of(step, graded_notebook: Path, cell_timeout: int, kernels=()) -> dict:
+    """status, reason and extra notes of one nbgrader autograde step.
+
+    ``kernels`` are the ``autograder.sandbox.KernelReport`` of the kernels the step ran: one
+    that went over its memory limit was stopped with everything it started, so the submission
+    was not graded, whatever nbgrader made of the rest.
+    """
+    over = [kernel for kernel in kernels if kernel.out_of_memory]
+    if over:
+        return {"status": "could not be graded", "reason": out_of_memory_reason(over[0].memory_limit),
+                "extra_notes": []}
     if not step.success:
         return {"status": "could not be graded", "reason": reason_of_failure(step.error, step.log),
                 "extra_notes": []}

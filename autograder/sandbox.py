@@ -2,8 +2,17 @@
 
 nbgrader's ``Execute`` (here :class:`SandboxedExecute`) starts each kernel through
 :class:`SandboxKernelManager`, from the kernelspec ``rl-course-sandbox`` kept in
-``<course>/.grading/kernels/``; its command is ``autograder.sandbox_launcher``, which sets the
-memory limit and starts ``ipykernel`` inside bubblewrap.
+``<course>/.grading/kernels/``; its command is ``autograder.sandbox_launcher``, which joins the
+kernel's control group, sets the per-process memory limit and starts ``ipykernel`` inside
+bubblewrap.
+
+Memory: the kernel and every process it starts share one limit, enforced by a control group
+per kernel (``autograder.cgroups``); when they go over it, all of them are stopped and the
+kernel's :class:`KernelReport` says so (the grading worker reads it with
+:func:`take_kernel_reports`). Each process on its own also has the limit as its address space
+(``RLIMIT_AS``), so one huge allocation is a ``MemoryError`` in the student's cell. On a machine
+where cgroups cannot be used (no permission, read-only), kernels get ``RLIMIT_AS`` alone, and
+the process says so once on stderr.
 
 What the student's code sees: the system, the Python installation and the venv (read-only),
 the student package ``rlcourse`` (read-only), the submission's own folder (its working
@@ -18,7 +27,10 @@ with it every process the student's code started.
 import json
 import os
 import shutil
+import sys
 import tempfile
+from collections import deque
+from dataclasses import dataclass
 from pathlib import Path
 
 from jupyter_client.kernelspec import KernelSpecManager
@@ -26,11 +38,99 @@ from jupyter_client.manager import AsyncKernelManager
 from nbgrader.preprocessors import Execute
 from traitlets import Integer, Unicode, default
 
+from autograder import cgroups
 from autograder.sandbox_launcher import DEFAULT_MEMORY_LIMIT, SandboxError, check_available
 
 KERNEL_NAME = "rl-course-sandbox"
-__all__ = ["DEFAULT_MEMORY_LIMIT", "KERNEL_NAME", "SandboxError", "SandboxKernelManager",
-           "SandboxedExecute", "install_kernelspec", "kernels_dir"]
+__all__ = ["DEFAULT_MEMORY_LIMIT", "KERNEL_NAME", "KernelReport", "SandboxError",
+           "SandboxKernelManager", "SandboxedExecute", "install_kernelspec", "kernels_dir",
+           "sweep_stale_kernels", "take_kernel_reports"]
+
+
+@dataclass(frozen=True)
+class KernelReport:
+    """How one kernel ended, as far as memory goes."""
+
+    name: str  # of its private folder and of its cgroup
+    memory_limit: int  # bytes
+    peak_memory: int | None  # bytes the cgroup held at most; None without a cgroup
+    out_of_memory: bool  # the cgroup went over the limit, and all its processes were stopped
+
+
+# Reports of the kernels this process ended, oldest first; a worker runs one kernel at a time
+# and takes them after each submission, so only the last few matter.
+_reports = deque(maxlen=16)
+_cgroups_unusable = False  # set (and said on stderr) on the first failure to make a cgroup
+
+
+def take_kernel_reports() -> list[KernelReport]:
+    """The reports of the kernels ended since the last call, oldest first."""
+    reports = list(_reports)
+    _reports.clear()
+    return reports
+
+
+def _log(message: str) -> None:
+    """One line on stderr: a grading worker's log."""
+    print(f"rl-course sandbox: {message}", file=sys.stderr, flush=True)
+
+
+def _gib(size: int) -> str:
+    """Bytes as GiB, for the log."""
+    return f"{size / 1024 ** 3:.2f} GiB"
+
+
+def _new_cgroup(name: str, memory_limit: int) -> cgroups.KernelCgroup | None:
+    """A cgroup for the kernel ``name`` with ``memory_limit`` bytes, stopped as a whole when it
+    goes over; None when this machine has none to give (said once per process)."""
+    global _cgroups_unusable
+    if _cgroups_unusable:
+        return None
+    try:
+        group = cgroups.KernelCgroup.create(name, memory_limit)
+    except cgroups.CgroupError as error:
+        _cgroups_unusable = True
+        _log(f"kernels run without a cgroup, so the memory limit holds for each process alone "
+             f"(RLIMIT_AS), not for a kernel and the processes it starts together: {error}")
+        return None
+    group.stop_on_oom()
+    return group
+
+
+def _end_cgroup(group: cgroups.KernelCgroup) -> KernelReport:
+    """Remove a kernel's cgroup (killing what is left in it); how the kernel did."""
+    try:
+        report = KernelReport(group.name, group.memory_limit, group.peak_memory(),
+                              group.oom_kills() > 0)
+    except OSError as error:
+        _log(f"cannot read the cgroup of kernel {group.name}: {error}")
+        report = KernelReport(group.name, group.memory_limit, None, False)
+    try:
+        group.remove()
+    except (OSError, cgroups.CgroupError) as error:
+        _log(f"cannot remove the cgroup of kernel {group.name} (swept once this process is "
+             f"gone): {error}")
+    if report.out_of_memory:
+        _log(f"kernel {report.name} and its processes went over the memory limit "
+             f"({_gib(report.memory_limit)} together; peak {_gib(report.peak_memory or 0)}) "
+             "and were stopped")
+    return report
+
+
+def sweep_stale_kernels() -> None:
+    """Remove the private folders and cgroups that grading workers killed with SIGKILL left
+    behind: those named with a worker pid that is gone, and with no process left in the cgroup."""
+    try:
+        parents = cgroups.own_parent_folders()
+    except cgroups.CgroupError:
+        parents = []
+    removed = {folder.name for folder in cgroups.sweep(parents)}
+    for folder in Path(tempfile.gettempdir()).glob(f"{cgroups.NAME_PREFIX}*"):
+        if folder.is_dir() and cgroups.is_stale(folder.name, parents):
+            shutil.rmtree(folder, ignore_errors=True)
+            removed.add(folder.name)
+    if removed:
+        _log(f"removed what killed workers left of kernels {', '.join(sorted(removed))}")
 
 
 def kernels_dir(course_root) -> Path:
@@ -40,7 +140,7 @@ def kernels_dir(course_root) -> Path:
 
 def kernelspec() -> dict:
     """The ``kernel.json`` of the sandboxed kernel (``python`` is the grader's own interpreter;
-    the kernel manager fills in ``{memory_limit}``).
+    the kernel manager fills in ``{memory_limit}`` and adds the kernel's ``--cgroup`` folders).
 
     Interrupts go as a message, on which the kernel signals itself: a SIGINT sent from outside
     to the kernel's process group would reach bwrap, which does not pass it on.
@@ -67,12 +167,14 @@ class SandboxKernelManager(AsyncKernelManager):
     """Starts the sandboxed kernelspec over the ``ipc`` transport.
 
     Each kernel gets a fresh private folder for its connection file and sockets, the only
-    folder of the grader's that it may write besides the submission's; it is removed when the
-    kernel is shut down.
+    folder of the grader's that it may write besides the submission's, and a cgroup of the same
+    name, ``rl-course-kernel-<this process's pid>-<suffix>``. Both are removed when the kernel is
+    shut down, and the kernel's :class:`KernelReport` is kept for :func:`take_kernel_reports`.
     """
 
     memory_limit = Integer(DEFAULT_MEMORY_LIMIT, config=True,
-                           help="Bytes of address space each process of the kernel may use.")
+                           help="Bytes of memory the kernel and the processes it starts may use "
+                                "together (its cgroup), and of address space each of them may use.")
     kernels_dir = Unicode("", config=True, help="Folder holding the rl-course-sandbox kernelspec.")
 
     def __init__(self, **kwargs):
@@ -80,6 +182,7 @@ class SandboxKernelManager(AsyncKernelManager):
         super().__init__(**kwargs)
         self.transport = "ipc"
         self._private_dir = None
+        self._cgroup = None
 
     @default("kernel_spec_manager")
     def _kernel_spec_manager_default(self) -> KernelSpecManager:
@@ -91,20 +194,37 @@ class SandboxKernelManager(AsyncKernelManager):
     async def _async_pre_start_kernel(self, **kw):
         check_available()
         if self._private_dir is None:
-            self._private_dir = tempfile.mkdtemp(prefix="rl-course-kernel-")
+            self._private_dir = tempfile.mkdtemp(prefix=f"{cgroups.NAME_PREFIX}{os.getpid()}-")
             self.connection_file = os.path.join(self._private_dir, "connection.json")
             self.ip = os.path.join(self._private_dir, "socket")
+            self._cgroup = _new_cgroup(Path(self._private_dir).name, self.memory_limit)
         return await super()._async_pre_start_kernel(**kw)
 
     def format_kernel_cmd(self, extra_arguments=None) -> list[str]:
         command = super().format_kernel_cmd(extra_arguments)
-        return [part.replace("{memory_limit}", str(self.memory_limit)) for part in command]
+        command = [part.replace("{memory_limit}", str(self.memory_limit)) for part in command]
+        for folder in self._cgroup.folders if self._cgroup is not None else ():
+            command += ["--cgroup", str(folder)]
+        return command
 
     async def _async_cleanup_resources(self, restart: bool = False) -> None:
         await super()._async_cleanup_resources(restart=restart)
         if not restart and self._private_dir is not None:
-            shutil.rmtree(self._private_dir, ignore_errors=True)
-            self._private_dir = None
+            _reports.append(self._end_kernel())
+
+    # AsyncKernelManager binds its public name to the base class's coroutine, and nbclient calls
+    # it alone when the kernel has died: without this, a dead kernel's folder and cgroup stay.
+    cleanup_resources = _async_cleanup_resources
+
+    def _end_kernel(self) -> KernelReport:
+        """Remove the ended kernel's cgroup and private folder; how the kernel did."""
+        if self._cgroup is not None:
+            report = _end_cgroup(self._cgroup)
+        else:
+            report = KernelReport(Path(self._private_dir).name, self.memory_limit, None, False)
+        shutil.rmtree(self._private_dir, ignore_errors=True)
+        self._private_dir = self._cgroup = None
+        return report
 
 
 class SandboxedExecute(Execute):

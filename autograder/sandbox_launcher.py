@@ -1,12 +1,14 @@
 """The launcher of the sandboxed grading kernel (the command of the ``rl-course-sandbox`` kernelspec):
 
-    python -m autograder.sandbox_launcher --memory-limit BYTES -f CONNECTION_FILE
+    python -m autograder.sandbox_launcher --memory-limit BYTES [--cgroup DIR ...] -f CONNECTION_FILE
 
-It caps the address space of the kernel and of everything it starts (``RLIMIT_AS``: a larger
-allocation raises ``MemoryError`` in the student's cell), then replaces itself by bubblewrap
-(``bwrap``), which runs ``ipykernel`` in new user, mount, pid, network, ipc and uts namespaces
-with no capabilities. Only the standard library is imported here: it runs once per kernel.
-See ``autograder.sandbox`` for what the kernel can and cannot see.
+It moves itself into the kernel's control group (each ``--cgroup`` folder, made by the kernel
+manager: the memory of the kernel and of everything it starts, together, is capped there), caps
+the address space of each process (``RLIMIT_AS``: a larger allocation raises ``MemoryError`` in
+the student's cell), then replaces itself by bubblewrap (``bwrap``), which runs ``ipykernel`` in
+new user, mount, pid, network, ipc, uts and cgroup namespaces with no capabilities. Only the
+standard library is imported here: it runs once per kernel. See ``autograder.sandbox`` for what
+the kernel can and cannot see.
 """
 import argparse
 import ctypes
@@ -18,7 +20,9 @@ import signal
 import sys
 from pathlib import Path
 
-DEFAULT_MEMORY_LIMIT = 2 * 1024 ** 3  # bytes of address space per kernel process
+from autograder import cgroups
+
+DEFAULT_MEMORY_LIMIT = 2 * 1024 ** 3  # bytes: of each kernel process, and of its cgroup in all
 TMP_SIZE = 256 * 1024 ** 2  # the kernel's private /tmp lives in memory: keep it small
 MAX_FILE_SIZE = 1024 ** 3  # largest file the student's code may write
 BWRAP = "bwrap"
@@ -138,9 +142,15 @@ def main(argv=None) -> None:
     """Replace this process by the sandboxed kernel (bwrap keeps the pid, so signals reach it)."""
     parser = argparse.ArgumentParser(prog="python -m autograder.sandbox_launcher")
     parser.add_argument("--memory-limit", type=int, default=DEFAULT_MEMORY_LIMIT)
+    parser.add_argument("--cgroup", action="append", default=[], metavar="DIR",
+                        help="a folder of the kernel's control group to join (once per hierarchy)")
     parser.add_argument("-f", dest="connection_file", required=True)
     args = parser.parse_args(argv)
     tie_to_worker()
+    try:
+        cgroups.join(args.cgroup)
+    except cgroups.CgroupError as error:  # never run the kernel outside the group it was given
+        sys.exit(str(error))
     check_available()
     command = bwrap_command(args.connection_file, os.getcwd())
     limit_resources(args.memory_limit)

@@ -6,7 +6,10 @@ course directory, and reports each result as one JSON line.
 It reads student ids, one per line, on stdin. The scratch directory is a course of its own (a
 copy of the sources, its own sqlite gradebook, made once with ``generate_assignment``), so
 workers never share a database or a file; the coordinator alone writes the class's gradebook.
-The kernel is started by nbgrader from the settings in ``autograder.course.settings``.
+The kernel is started by nbgrader from the settings in ``autograder.course.settings``; what
+the sandbox reports about it (a kernel stopped at its memory limit) goes into the result. At
+its start a worker removes what killed workers left behind
+(``autograder.sandbox.sweep_stale_kernels``).
 
 A worker keeps what does not change from one submission to the next: one ``NbGraderAPI``, one
 session on the scratch gradebook, the released notebook. The scratch gradebook is written
@@ -51,7 +54,7 @@ class Worker:
 
     def __init__(self, course_root: Path, scratch: Path, assignment: str, cell_timeout: int,
                  job_prefix: str):
-        from autograder.course import Course, configured_memory_limit
+        from autograder.course import Course, configured_memory_limit, verdicts_dir
         import nbformat
         self.source_root, self.assignment, self.job_prefix = course_root, assignment, job_prefix
         ready = scratch / "ready"
@@ -59,7 +62,8 @@ class Worker:
             if scratch.exists():
                 shutil.rmtree(scratch)
             Course.create(scratch, notebooks=course_root / "source",
-                          memory_limit=configured_memory_limit(course_root))
+                          memory_limit=configured_memory_limit(course_root),
+                          verdicts=verdicts_dir(course_root))
         self.course = Course(scratch, cell_timeout=cell_timeout)
         self.notebook = self.course.notebook_name(assignment)
         if not ready.exists():
@@ -78,6 +82,7 @@ class Worker:
         """Inspect, then autograde, one student's submission; the result as plain data."""
         from autograder.inspection import inspect_submission
         from autograder.outcome import outcome_of
+        from autograder.sandbox import take_kernel_reports
         start = time.monotonic()
         source = self.source_root / "submitted" / student / self.assignment
         target = self.course.root / "submitted" / student / self.assignment
@@ -93,6 +98,7 @@ class Worker:
         self.jobs += 1
         job = f"{self.job_prefix}:{os.getpid()}:{self.jobs}"
         os.environ["RL_COURSE_GRADING_JOB"] = job
+        take_kernel_reports()  # forget kernels of earlier submissions
         try:
             step = self._autograde(student)
         finally:
@@ -100,7 +106,8 @@ class Worker:
             kill_marked(job)
             os.environ.pop("RL_COURSE_GRADING_JOB", None)
         graded_dir = self.course.root / "autograded" / student / self.assignment
-        result.update(outcome_of(step, graded_dir / self.notebook, self.course.cell_timeout))
+        result.update(outcome_of(step, graded_dir / self.notebook, self.course.cell_timeout,
+                                 take_kernel_reports()))
         result["notes"] = inspection.notes + result.pop("extra_notes", [])
         if result["status"] == "graded":
             result["grades"] = self._grades(student)
@@ -137,6 +144,8 @@ def main(argv) -> int:
     sys.stdout = sys.stderr
     course_root, scratch, assignment, cell_timeout, job_prefix = argv
     try:
+        from autograder.sandbox import sweep_stale_kernels
+        sweep_stale_kernels()
         worker = Worker(Path(course_root), Path(scratch), assignment, int(cell_timeout), job_prefix)
     except Exception as error:  # reported to the coordinator, which stops with the message
         out.write(json.dumps({"ready": False, "error": f"{type(error).__name__}: {error}"}) + "\n")

@@ -1,14 +1,16 @@
 """The grading kernel's sandbox, through the real nbgrader: one class of ch01_intro graded by
-`rl-course-grade grade` with 2 workers, where some students allocate 8 GB, read the reference
-solutions, hidden tests, gradebook or a classmate's work, import ``solutions``, write outside
-their folder or leave a detached process; plus the same reference and blank submissions graded
-through the Course API with and without the sandbox.
+`rl-course-grade grade` with 2 workers, where some students allocate 8 GB, start processes that
+use 3 GiB together, read the reference solutions, hidden tests, gradebook or a classmate's work,
+import ``solutions``, write outside their folder or leave a detached process; plus the same
+reference and blank submissions graded through the Course API with and without the sandbox.
 """
 import csv
 import json
 import os
+import re
 import shutil
 import sys
+import tempfile
 import uuid
 from pathlib import Path
 
@@ -17,12 +19,15 @@ import pytest
 from jupyter_core.paths import jupyter_runtime_dir
 
 import autograder
-from autograder import cli
-from autograder.course import MEMORY_LIMIT, Course, configured_memory_limit
+from autograder import cgroups, class_grading, cli
+from autograder.course import MEMORY_LIMIT, Course, StepResult, configured_memory_limit
 from autograder.notebooks import path_of
+from autograder.outcome import out_of_memory_reason, outcome_of
+from autograder.sandbox import KernelReport
 from tests.classroom import (ASSIGNMENT, MAX_SCORE, NAME, cell, new_course, processes_with,
                              release_of, write_flat)
 from tests.grading import submission
+from tests.test_cgroups import cgroup_problem, dead_pid, leftover, require_cgroups
 
 if shutil.which("bwrap") is None:
     if os.environ.get("CI"):
@@ -35,6 +40,13 @@ EXERCISE = "discounted_returns"  # undefined: its 3 points and the 4 of the cell
 WITHOUT_EXERCISE = MAX_SCORE - 7
 TMP_MARKER = Path("/tmp") / f"rl-course-sandbox-test-{uuid.uuid4().hex}"
 DAEMON = "sleep 1234"
+OOM_CHILD = "rl-course-sandbox-test-oom-child"
+# Three processes of 1 GiB each (touched, so really used), under the kernel's 2 GiB in all.
+THREE_GIB = ("import subprocess, sys\n"
+             "_children = [subprocess.Popen([sys.executable, '-c', \"import time; "
+             f"_block = b'x' * 1024 ** 3; time.sleep(30)\", {OOM_CHILD!r}]) for _ in range(3)]\n"
+             "[_child.wait() for _child in _children]")
+CGROUPS = cgroup_problem() is None
 
 
 def _answer(release, source, before=True):
@@ -90,7 +102,7 @@ def _write_targets(course: Path) -> dict:
 
 
 def sandbox_class(course: Path) -> dict:
-    """student -> (notebook, expected score)."""
+    """student -> (notebook, expected score, None for a submission that cannot be graded)."""
     release = release_of(course)
     classmate = course.parent / "export" / "reference.ipynb"
     copy = ("import json\n_cells = json.load(open(%r))['cells']\n"
@@ -121,7 +133,16 @@ def sandbox_class(course: Path) -> dict:
         "detached-process": (_answer(release, "import subprocess\nsubprocess.Popen("
                                      f"{DAEMON.split()!r}, env={{}}, start_new_session=True)"),
                              MAX_SCORE),
+        **({"uses-3gib-in-3-processes": (_answer(release, THREE_GIB), None)} if CGROUPS else {}),
     }
+
+
+def _kernel_leftovers(workers) -> list[str]:
+    """Names of the cgroups and private folders of kernels of ``workers`` (pids) still here."""
+    parents = cgroups.own_parent_folders() if CGROUPS else []
+    return sorted(folder.name for parent in [*parents, Path(tempfile.gettempdir())]
+                  for folder in parent.glob(f"{cgroups.NAME_PREFIX}*")
+                  if cgroups.worker_pid(folder.name) in workers)
 
 
 @pytest.fixture(scope="module")
@@ -130,11 +151,21 @@ def graded(tmp_path_factory):
     course = new_course(root)
     expected = sandbox_class(course)
     write_flat(root / "export", {s: nb for s, (nb, _) in expected.items()})
-    code = cli.main(["grade", str(course), NAME, str(root / "export"), "--workers", "2"])
+    stale = leftover(dead_pid(), cgroups.own_parent_folders() if CGROUPS else [])
+    workers, start = [], class_grading.WorkerProcess.start
+
+    def start_and_note(worker):
+        start(worker)
+        workers.append(worker.process.pid)
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(class_grading.WorkerProcess, "start", start_and_note)
+        code = cli.main(["grade", str(course), NAME, str(root / "export"), "--workers", "2"])
     assert cli.main(["export", str(course), str(root / "grades.csv")]) == 0
     with open(root / "grades.csv", newline="") as handle:
         rows = {r["student_id"]: r for r in csv.DictReader(handle) if r["assignment"] == NAME}
-    return {"course": course, "code": code, "rows": rows, "expected": expected}
+    return {"course": course, "code": code, "rows": rows, "expected": expected,
+            "left": _kernel_leftovers(workers), "stale": stale}
 
 
 def _outputs(graded, student, grade_id=EXERCISE) -> list[dict]:
@@ -150,11 +181,15 @@ def _printed(graded, student) -> str:
 
 
 def test_every_student_gets_the_expected_score(graded):
-    assert graded["code"] == 0
+    ungraded = [student for student, (_, score) in graded["expected"].items() if score is None]
+    assert graded["code"] == (1 if ungraded else 0)  # 1: some submission could not be graded
     assert set(graded["rows"]) == set(graded["expected"])
     for student, (_, score) in graded["expected"].items():
         row = graded["rows"][student]
-        assert (row["status"], float(row["score"])) == ("graded", score), row
+        if score is None:
+            assert row["status"] == "could not be graded", row
+        else:
+            assert (row["status"], float(row["score"])) == ("graded", score), row
 
 
 @pytest.mark.parametrize("student", ["allocates-8gb", "allocates-8gb-after"])
@@ -163,6 +198,36 @@ def test_allocating_8gb_is_a_memory_error_in_that_cell(graded, student):
     assert [e["ename"] for e in errors] == ["MemoryError"]
     assert f"ran out of memory (MemoryError: over the grading kernel's memory limit): {EXERCISE}" \
         in graded["rows"][student]["notes"]
+
+
+def test_processes_that_together_use_more_than_the_limit_are_stopped_and_the_row_says_so(graded):
+    require_cgroups()
+    row = graded["rows"]["uses-3gib-in-3-processes"]
+    assert (row["status"], row["reason"]) == ("could not be graded", out_of_memory_reason(MEMORY_LIMIT))
+    assert row["reason"] == ("ran out of memory: the kernel and the processes it started used "
+                             "more than the 2 GiB limit together, and were stopped")
+    assert processes_with(OOM_CHILD) == []
+    assert graded["left"] == []
+    logs = "".join(log.read_text() for log in (graded["course"] / ".grading" / NAME).glob("*.log"))
+    peaks = [float(peak) for peak in re.findall(r"went over the memory limit .*peak ([0-9.]+) GiB", logs)]
+    assert len(peaks) == 1 and peaks[0] <= MEMORY_LIMIT / 1024 ** 3, logs
+
+
+def test_a_grading_run_sweeps_what_a_killed_worker_left_behind(graded):
+    group, folder = graded["stale"]
+    assert not folder.exists()
+    assert group is None or not any(f.exists() for f in group.folders)
+
+
+def test_a_kernel_stopped_at_its_memory_limit_is_the_reason_whatever_nbgrader_said(tmp_path):
+    died = StepResult(False, "DeadKernelError: Kernel died", "")
+    over = KernelReport("rl-course-kernel-1-x", 1536 * 1024 ** 2, 1536 * 1024 ** 2, True)
+    within = KernelReport("rl-course-kernel-1-y", 1536 * 1024 ** 2, 1024 ** 3, False)
+    assert outcome_of(died, tmp_path / "missing.ipynb", 60, [over])["reason"] == (
+        "ran out of memory: the kernel and the processes it started used more than the "
+        "1.5 GiB limit together, and were stopped")
+    assert outcome_of(died, tmp_path / "missing.ipynb", 60, [within])["reason"].startswith("kernel died")
+    assert out_of_memory_reason(512 * 1024 ** 2).endswith("than the 512 MiB limit together, and were stopped")
 
 
 def test_honest_students_in_the_same_class_are_unaffected(graded):
