@@ -97,6 +97,26 @@ def check_between(got, low: float, high: float, what: str) -> None:
         raise CheckFailed(f"{what}: expected a value between {low:.4f} and {high:.4f}, got {value:.4f}")
 
 
+def check_policy_on(got, allowed, what: str, deterministic: bool = False) -> None:
+    """Fail unless ``got`` is a policy of shape ``allowed.shape`` (S, A) whose every row is a
+    probability distribution (within 1e-8) with all its probability on the actions that the
+    boolean ``allowed`` marks (any split among them; ``deterministic``: all on one of them)."""
+    allowed = np.asarray(allowed, dtype=bool)
+    policy = as_array(got, what, shape=allowed.shape)
+    sums = policy.sum(axis=-1)
+    if np.any(policy < -1e-9) or not np.allclose(sums, 1.0, atol=1e-8, rtol=0):
+        raise CheckFailed(f"{what}: every state's probabilities should be at least 0 and sum to 1, "
+                          f"got sums {_show(sums)}")
+    wrong = np.flatnonzero(np.any(~allowed & (np.abs(policy) > 1e-9), axis=-1))
+    if wrong.size:
+        raise CheckFailed(f"{what}: probability on actions that are not allowed (not greedy) in "
+                          f"states {wrong[:10].tolist()}{' ...' if wrong.size > 10 else ''}")
+    split = np.flatnonzero(~np.all((policy == 0) | (policy == 1), axis=-1))
+    if deterministic and split.size:
+        raise CheckFailed(f"{what}: should put probability 1 on one action per state, but splits it "
+                          f"in states {split[:10].tolist()}{' ...' if split.size > 10 else ''}")
+
+
 class StepBudget:
     """Wrap an environment so that a runaway loop fails a check instead of hanging.
 

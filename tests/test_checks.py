@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from rlcourse.checks import (CheckFailed, StepBudget, as_array, check_between, check_close, check_equal,
-                             check_fraction, check_in)
+                             check_fraction, check_in, check_policy_on, check_share)
 
 
 class LiesAboutEquality:
@@ -67,3 +67,25 @@ def test_step_budget_stops_a_runaway_loop():
     with pytest.raises(CheckFailed, match="looped"):
         env.step(0)
     assert env.reset_seeds == [1]
+
+
+def test_check_share_counts_outside_and_fails_on_no_picks():
+    check_share([1, 0, 1, 1], 1, 0.75, "share")
+    with pytest.raises(CheckFailed, match="expected a fraction of 0.2500"):
+        check_share([1] * 400, 0, 0.25, "share")
+    with pytest.raises(CheckFailed, match="no picks came back"):
+        check_share([], 0, 0.5, "share")
+
+
+def test_check_policy_on_allows_any_split_among_allowed_actions():
+    allowed = np.array([[True, True, False], [False, False, True]])
+    check_policy_on([[0.3, 0.7, 0.0], [0.0, 0.0, 1.0]], allowed, "pi")
+    check_policy_on([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]], allowed, "pi", deterministic=True)
+    with pytest.raises(CheckFailed, match="sum to 1"):
+        check_policy_on([[1.0, 1.0, 0.0], [0.0, 0.0, 1.0]], allowed, "pi")  # every tie taken
+    with pytest.raises(CheckFailed, match=r"not allowed \(not greedy\) in states \[1\]"):
+        check_policy_on([[0.5, 0.5, 0.0], [0.5, 0.0, 0.5]], allowed, "pi")
+    with pytest.raises(CheckFailed, match=r"splits it in states \[0\]"):
+        check_policy_on([[0.5, 0.5, 0.0], [0.0, 0.0, 1.0]], allowed, "pi", deterministic=True)
+    with pytest.raises(CheckFailed, match="shape"):
+        check_policy_on([[1.0, 0.0, 0.0]], allowed, "pi")

@@ -24,6 +24,10 @@ def _frozen_lake():
     return from_toy_text(gym.make("FrozenLake-v1", is_slippery=False), gamma=0.9)
 
 
+# Whole-number values for the backup: its result must still be a float array.
+INTEGER_VALUES = [3, -1, 2, 0, 1]
+
+
 def _random_case():
     """A small stochastic MDP, a random policy and random values."""
     rng = np.random.default_rng(30)
@@ -33,7 +37,9 @@ def _random_case():
     v = rng.normal(size=5).round(2)
     mdp = FiniteMDP(P, R, np.zeros(5, dtype=bool), 0.8)
     return {"P": P, "R": R, "pi": pi, "v": v,
-            "backup": dp.bellman_expectation_backup(mdp, pi, v), "q": dp.q_from_v(mdp, v)}
+            "backup": dp.bellman_expectation_backup(mdp, pi, v), "q": dp.q_from_v(mdp, v),
+            "integer_values": INTEGER_VALUES,
+            "backup_int": dp.bellman_expectation_backup(mdp, pi, np.array(INTEGER_VALUES))}
 
 
 def _cliff_case():
@@ -44,30 +50,45 @@ def _cliff_case():
             "q": dp.q_from_v(mdp, v)}
 
 
+SWEEPS = (1, 2, 3, 4, 7, 10)
+
+
 def _sweeps():
     mdp = _gridworld()
-    return {"snapshots": dp.evaluation_snapshots(mdp, dp.uniform_policy(mdp), [1, 2, 3, 10])}
+    return {"snapshots": dp.evaluation_snapshots(mdp, dp.uniform_policy(mdp), SWEEPS),
+            "sweeps": list(SWEEPS)}
 
 
 def _converged():
     grid, grid5 = _gridworld(), _gridworld5()
     pi = dp.uniform_policy(grid)
+    pi5 = dp.uniform_policy(grid5)
     return {"v_random": dp.exact_policy_value(grid, pi),
-            "v_random5": dp.exact_policy_value(grid5, dp.uniform_policy(grid5)),
+            "v_random5": dp.exact_policy_value(grid5, pi5),
             "n_sweeps": dp.policy_evaluation(grid, pi, theta=1e-3)[1],
-            "n_in_place": dp.policy_evaluation_in_place(grid, pi, theta=1e-3)[1]}
+            "n_in_place": dp.policy_evaluation_in_place(grid, pi, theta=1e-3)[1],
+            "n_sweeps5": dp.policy_evaluation(grid5, pi5, theta=1e-3)[1]}
 
 
 def _in_place_sweep():
-    mdp = _gridworld()
-    return {"v1": dp.policy_evaluation_in_place(mdp, dp.uniform_policy(mdp), max_sweeps=1)[0]}
+    mdp, grid5 = _gridworld(), _gridworld5()
+    return {"v1": dp.policy_evaluation_in_place(mdp, dp.uniform_policy(mdp), max_sweeps=1)[0],
+            "v2_grid5": dp.policy_evaluation_in_place(grid5, dp.uniform_policy(grid5), max_sweeps=2)[0]}
 
 
 def _greedy_cases():
     rng = np.random.default_rng(32)
     q = rng.integers(-2, 3, size=(40, 4)).astype(float)  # small integers: many exact ties
     q[::3] += rng.uniform(-1e-9, 1e-9, size=q[::3].shape)  # and some near-ties
-    return {"q": q, "mask": dp.greedy_actions(q)}
+    # One best action per state; in every other state the runner-up is 1e-5 below it, which
+    # is more than atol = 1e-6, so it is not tied.
+    distinct = rng.normal(size=(30, 4)).round(3)
+    best = distinct.argmax(axis=1)
+    runner_up = np.argsort(distinct, axis=1)[:, -2]
+    rows = np.arange(0, 30, 2)
+    distinct[rows, runner_up[rows]] = distinct[rows, best[rows]] - 1e-5
+    return {"q": q, "mask_ties": dp.greedy_actions(q),
+            "q_distinct": distinct, "policy_distinct": dp.greedy_policy(distinct)}
 
 
 def _optimal():
@@ -85,20 +106,33 @@ def _vi_sweeps():
             "n_grid5": dp.value_iteration(_gridworld5(), theta=1e-8)[2]}
 
 
-def _check_greedy(policy: str, what: str) -> str:
-    """Test source failing unless ``policy`` is a distribution per state that puts all its
-    probability on actions of ``mask`` (a variable of the test), so any tie-breaking passes.
+def _greedy_check(policy: str, name: str, described: str, deterministic: bool = False) -> str:
+    """A check that ``policy`` (an expression) puts all its probability on the greedy actions
+    ``$mask_<name>``, whatever the tie-breaking; ``described`` names it in the failure message."""
+    option = ", deterministic=True" if deterministic else ""
+    return f'        check_policy_on({policy}, $mask_{name}, "{described}"{option})\n'
 
-    ``what`` is a Python expression for the name of the call, shown in the failure message.
+
+def _control_hidden(function: str, unpack: str) -> str:
+    """Hidden-test source for policy or value iteration: v* and a policy on the greedy actions
+    of q* (any tie-breaking, and, as in the visible part, any split among tied actions) on the
+    5x5 gridworld of the visible part (its ``v`` and ``pi``), the 4x4 gridworld and the
+    deterministic FrozenLake.
+
+    ``unpack`` is the assignment target of the call, naming the results ``v`` and ``pi``.
     """
-    return f"""
-        what = {what}
-        policy = as_array({policy}, what, shape=np.shape(mask))
-        assert np.allclose(policy.sum(axis=1), 1.0) and policy.min() >= 0, (
-            f"{{what}}: every row must be a probability distribution over actions")
-        wrong = np.flatnonzero(((policy > 1e-9) & ~mask).any(axis=1))
-        assert wrong.size == 0, f"{{what}}: at states {{wrong.tolist()}} the policy takes a non-greedy action"
-    """
+    source = f"""
+        check_close(v, $v_grid5, "v* of the 5x5 gridworld from {function}, every state", atol=1e-6)
+""" + _greedy_check("pi", "grid5", f"the policy of {function} on the 5x5 gridworld")
+    for name, make, described in (
+            ("grid4", 'gym.make("rlcourse/GridWorld4x4-v0").unwrapped.mdp()', "the 4x4 gridworld"),
+            ("lake", 'from_toy_text(gym.make("FrozenLake-v1", is_slippery=False), gamma=0.9)',
+             "FrozenLake 4x4 (not slippery, gamma 0.9)")):
+        source += f"""
+        {unpack} = {function}({make})
+        check_close(v, $v_{name}, "v* of {described} from {function}, every state", atol=1e-6)
+""" + _greedy_check("pi", name, f"the policy of {function} on {described}")
+    return source
 
 
 ASSIGNMENT = Assignment("ch03_dp", [
@@ -116,7 +150,7 @@ ASSIGNMENT = Assignment("ch03_dp", [
         import gymnasium as gym
 
         import rlcourse  # registers "rlcourse/GridWorld4x4-v0" (Example 4.1) and "rlcourse/GridWorld5x5-v0" (Example 3.5)
-        from rlcourse.checks import as_array, check_close, check_equal
+        from rlcourse.checks import as_array, check_close, check_equal, check_policy_on
         from rlcourse.envs.tabular import FiniteMDP, from_toy_text
 
         # A two-state example for the first tests: state 0 stays (action 0) or moves to 1 (action 1);
@@ -148,6 +182,9 @@ ASSIGNMENT = Assignment("ch03_dp", [
         mdp = FiniteMDP($P, $R, np.zeros(5, dtype=bool), 0.8)
         check_close(bellman_expectation_backup(mdp, $pi, $v), $backup,
                     "bellman_expectation_backup on a random 5-state MDP, gamma=0.8")
+        check_close(bellman_expectation_backup(mdp, $pi, np.array($integer_values)), $backup_int,
+                    "bellman_expectation_backup on a random 5-state MDP, integer values v = $integer_values"
+                    " (the result must be floats)")
     """, expected=_random_case),
     Test("backup_terminal", 1, visible="""
         # v = (1, 2, 100): 0 -> 1 gives 0 + 0.9 * 2 = 1.8; 1 -> 2 gives -1 + 0.9 * 0 = -1 (a terminal
@@ -180,9 +217,12 @@ ASSIGNMENT = Assignment("ch03_dp", [
             check_equal(n_sweeps, k, f"sweeps run by policy_evaluation(grid, pi, theta=0, max_sweeps={k})")
             check_close(np.asarray(v)[:4], row, f"top row of v_{k} (Fig 4.1)", atol=0.05 + 1e-9, rtol=0)
     """, hidden="""
-        for k, expected in zip((1, 2, 3, 10), $snapshots):
-            check_close(policy_evaluation(grid, pi, theta=0.0, max_sweeps=k)[0], expected,
-                        f"v_{k} of the random policy on the 4x4 gridworld")
+        runs = [policy_evaluation(grid, pi, theta=0.0, max_sweeps=k) for k in $sweeps]
+        check_equal([n_sweeps for _, n_sweeps in runs], $sweeps,
+                    "sweeps run by policy_evaluation(grid, pi, theta=0, max_sweeps=k) for k in $sweeps")
+        check_close([v for v, _ in runs], $snapshots,
+                    "v_k of the random policy on the 4x4 gridworld, every state, for k in $sweeps "
+                    "(each sweep computed from the previous sweep's values only)")
     """, expected=_sweeps),
     Test("evaluation_converges", 2, visible="""
         # Fig 4.1 at k = infinity: 0, -14, -20, -22 on the top row and -18 at state 5; Fig 3.2
@@ -202,6 +242,11 @@ ASSIGNMENT = Assignment("ch03_dp", [
     """, hidden="""
         check_close(v, $v_random, "v_pi of the random policy, 4x4 gridworld, every state", atol=1e-6)
         check_close(v5, $v_random5, "v_pi of the random policy, 5x5 gridworld, every state", atol=1e-6)
+        check_equal(n_sweeps, $n_sweeps, "sweeps of policy_evaluation(grid, pi, theta=1e-3) on the 4x4 gridworld "
+                    "(stop on the first sweep with max_s |v_k(s) - v_{k-1}(s)| < theta)")
+        check_equal(policy_evaluation(grid5, uniform_policy(grid5), theta=1e-3)[1], $n_sweeps5,
+                    "sweeps of policy_evaluation(grid5, pi, theta=1e-3) on the 5x5 gridworld "
+                    "(stop on the first sweep with max_s |v_k(s) - v_{k-1}(s)| < theta, an absolute tolerance)")
     """, expected=_converged),
     Markdown(r"""
         ## 3. In-place policy evaluation
@@ -218,7 +263,12 @@ ASSIGNMENT = Assignment("ch03_dp", [
         v, n_sweeps = policy_evaluation_in_place(grid, uniform_policy(grid), max_sweeps=1)
         check_close(np.asarray(v)[:4], [0.0, -1.0, -1.25, -1.3125], "top row after one in-place sweep")
     """, hidden="""
-        check_close(v, $v1, "every state after one in-place sweep")
+        check_close(v, $v1, "every state of the 4x4 gridworld after one in-place sweep")
+        check_equal(n_sweeps, 1, "sweeps run by policy_evaluation_in_place(grid, pi, max_sweeps=1)")
+        grid5 = gym.make("rlcourse/GridWorld5x5-v0").unwrapped.mdp()
+        check_close(policy_evaluation_in_place(grid5, uniform_policy(grid5), max_sweeps=2)[0], $v2_grid5,
+                    "every state of the 5x5 gridworld after two in-place sweeps from v = 0 "
+                    "(states backed up in order 0, 1, ..., 24, each using the values already updated)")
     """, expected=_in_place_sweep),
     Test("in_place_converges", 1, visible="""
         # In place reaches the same v_pi (Fig 4.1: 0, -14, -20, -22 on the top row) and, here, in
@@ -228,6 +278,13 @@ ASSIGNMENT = Assignment("ch03_dp", [
         check_close(v, $v_random, "v_pi from in-place evaluation, theta=1e-10", atol=1e-6)
         _, n_sweeps = policy_evaluation_in_place(grid, uniform_policy(grid), theta=1e-3)
         check_equal(n_sweeps, $n_in_place, "sweeps of in-place evaluation, theta=1e-3")
+    """, hidden="""
+        check_close(v, $v_random, "v_pi from in-place evaluation on the 4x4 gridworld, theta=1e-10", atol=1e-6)
+        check_equal(n_sweeps, $n_in_place, "sweeps of in-place evaluation on the 4x4 gridworld, theta=1e-3 "
+                    "(stop on the first sweep whose largest change is below theta)")
+        grid5 = gym.make("rlcourse/GridWorld5x5-v0").unwrapped.mdp()
+        check_close(policy_evaluation_in_place(grid5, uniform_policy(grid5), theta=1e-10)[0], $v_random5,
+                    "v_pi from in-place evaluation on the 5x5 gridworld, theta=1e-10", atol=1e-6)
     """, expected=_converged),
     Markdown(r"""
         ## 4. Action values from state values
@@ -266,7 +323,7 @@ ASSIGNMENT = Assignment("ch03_dp", [
         expected = np.array([[False, True, True], [True, False, False], [True, True, True]])
         check_equal(greedy_actions(q), expected.astype(int), "greedy_actions(q) (1e-9 is within atol=1e-6 of 0)")
     """, hidden="""
-        check_equal(greedy_actions($q), $mask.astype(int), "greedy_actions on 40 states with ties")
+        check_equal(greedy_actions($q), $mask_ties.astype(int), "greedy_actions on 40 states with ties")
     """, expected=_greedy_cases),
     Exercise(dp.greedy_policy),
     Test("greedy_policy_one_hot", 2, visible="""
@@ -277,12 +334,12 @@ ASSIGNMENT = Assignment("ch03_dp", [
         check_equal(policy[1:3].argmax(axis=1), [0, 1], "greedy actions of states 1 and 2")
         assert policy[0, 0] == 0, "state 0: action 0 is not greedy (q = 1 < 3)"
     """, hidden="""
-        q = $q
-        policy = as_array(greedy_policy(q), "greedy_policy on 40 states with ties", shape=q.shape)
-        assert np.all((policy == 0) | (policy == 1)) and np.all(policy.sum(axis=1) == 1), (
-            "greedy_policy should put probability 1 on one action per state")
-        assert np.all($mask[policy == 1]), "greedy_policy chose an action that is not greedy"
-    """, expected=_greedy_cases),
+        check_equal(greedy_policy($q_distinct), $policy_distinct,
+                    "greedy_policy(q) on 30 states with one best action each (in half of them the "
+                    "runner-up is 1e-5 below the best: more than atol=1e-6, so not tied)")
+        policy = greedy_policy($q)
+""" + _greedy_check("policy", "ties", "greedy_policy(q) on 40 states with ties", deterministic=True),
+         expected=_greedy_cases),
     Markdown(r"""
         ## 6. Policy iteration
 
@@ -298,17 +355,8 @@ ASSIGNMENT = Assignment("ch03_dp", [
         pi, v, n_iterations, n_sweeps = policy_iteration(grid5)
         check_close(np.asarray(v)[:5], [22.0, 24.4, 22.0, 19.4, 17.5], "top row of v* from policy_iteration (Fig 3.5)",
                     atol=0.05, rtol=0)
-        mask = $mask_grid5
-    """ + _check_greedy("pi", '"the policy of policy_iteration(grid5)"'), hidden="""
-        check_close(v, $v_grid5, "v* of the 5x5 gridworld, every state", atol=1e-6)
-        for name, mdp, v_star, mask in (
-                ("4x4 gridworld", gym.make("rlcourse/GridWorld4x4-v0").unwrapped.mdp(), $v_grid4, $mask_grid4),
-                ("FrozenLake 4x4, not slippery, gamma 0.9",
-                 from_toy_text(gym.make("FrozenLake-v1", is_slippery=False), gamma=0.9), $v_lake, $mask_lake)):
-            pi, v, n_iterations, n_sweeps = policy_iteration(mdp)
-            check_close(v, v_star, f"v* of the {name}", atol=1e-6)
-    """ + _check_greedy("pi", 'f"the policy of policy_iteration on the {name}"').replace(
-        "\n        ", "\n            "), expected=_optimal),
+""" + _greedy_check("pi", "grid5", "the policy of policy_iteration(grid5)"), hidden=_control_hidden(
+        "policy_iteration", "pi, v, _, _"), expected=_optimal),
     Markdown(r"""
         ## 7. Value iteration
 
@@ -323,17 +371,8 @@ ASSIGNMENT = Assignment("ch03_dp", [
         v, pi, n_sweeps = value_iteration(grid5)
         check_close(np.asarray(v)[:5], [22.0, 24.4, 22.0, 19.4, 17.5], "top row of v* from value_iteration (Fig 3.5)",
                     atol=0.05, rtol=0)
-        mask = $mask_grid5
-    """ + _check_greedy("pi", '"the policy of value_iteration(grid5)"'), hidden="""
-        check_close(v, $v_grid5, "v* of the 5x5 gridworld, every state", atol=1e-6)
-        for name, mdp, v_star, mask in (
-                ("4x4 gridworld", gym.make("rlcourse/GridWorld4x4-v0").unwrapped.mdp(), $v_grid4, $mask_grid4),
-                ("FrozenLake 4x4, not slippery, gamma 0.9",
-                 from_toy_text(gym.make("FrozenLake-v1", is_slippery=False), gamma=0.9), $v_lake, $mask_lake)):
-            v, pi, n_sweeps = value_iteration(mdp)
-            check_close(v, v_star, f"v* of the {name}", atol=1e-6)
-    """ + _check_greedy("pi", 'f"the policy of value_iteration on the {name}"').replace(
-        "\n        ", "\n            "), expected=_optimal),
+""" + _greedy_check("pi", "grid5", "the policy of value_iteration(grid5)"), hidden=_control_hidden(
+        "value_iteration", "v, pi, _"), expected=_optimal),
     Test("value_iteration_stopping", 1, visible="""
         # theta = 1e-8: on the 4x4 gridworld the values stop changing after sweep $n_grid4.
         grid = gym.make("rlcourse/GridWorld4x4-v0").unwrapped.mdp()

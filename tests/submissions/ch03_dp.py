@@ -23,6 +23,13 @@ def bellman_expectation_backup(mdp, pi, v):
     q = mdp.R + mdp.gamma * (mdp.P @ np.asarray(v, dtype=float))
     return np.sum(pi * q, axis=1)
 '''}),
+    "max_instead_of_expectation": ({"backup_values", "backup_terminal", "evaluation_sweeps",
+                                    "evaluation_converges"}, {"bellman_expectation_backup": '''
+def bellman_expectation_backup(mdp, pi, v):
+    v = np.where(mdp.terminal, 0.0, np.asarray(v, dtype=float))
+    q = mdp.R + mdp.gamma * (mdp.P @ v)
+    return np.where(mdp.terminal, 0.0, q.max(axis=1))
+'''}),
     # --- policy_evaluation --------------------------------------------------------------------
     "in_place_instead_of_two_arrays": ({"evaluation_sweeps", "evaluation_converges"}, {"policy_evaluation": '''
 def policy_evaluation(mdp, pi, theta=1e-8, max_sweeps=10_000, v0=None):
@@ -49,6 +56,19 @@ def policy_evaluation(mdp, pi, theta=1e-8, max_sweeps=10_000, v0=None):
         if delta < theta:
             break
     return v, sweep
+'''}),
+    "last_sweep_not_counted": ({"evaluation_converges"}, {"policy_evaluation": '''
+def policy_evaluation(mdp, pi, theta=1e-8, max_sweeps=10_000, v0=None):
+    v = np.zeros(mdp.n_states) if v0 is None else np.array(v0, dtype=float)
+    n_sweeps = 0
+    while n_sweeps < max_sweeps:
+        v_new = bellman_expectation_backup(mdp, pi, v)
+        delta = np.max(np.abs(v_new - v))
+        v = v_new
+        if delta < theta:
+            break
+        n_sweeps += 1
+    return v, n_sweeps
 '''}),
     "relative_tolerance": ({"evaluation_converges"}, {"policy_evaluation": '''
 def policy_evaluation(mdp, pi, theta=1e-8, max_sweeps=10_000, v0=None):
