@@ -7,9 +7,9 @@ Design:
   play and a worker killed at any moment leaves nothing behind that matters.
 - This process alone writes the class's gradebook (sqlite or PostgreSQL): each result is one
   transaction holding the cell grades and the status row (``autograder.recording``).
-- Each submission has a fingerprint (its bytes, the source notebook, the cell time limit); a
-  submission whose fingerprint is already in the status table is not graded again, so a re-run
-  is idempotent and a killed run resumes where it stopped.
+- Each submission has a fingerprint (its bytes, the source notebook and its hidden-test
+  verdicts, the cell time limit); a submission whose fingerprint is already in the status table
+  is not graded again, so a re-run is idempotent and a killed run resumes where it stopped.
 - A submission gets ``submission_timeout`` seconds of wall time in all; past that its worker is
   killed with every process the submission started, and a fresh worker takes over. What a
   killed worker's kernel leaves behind (its private folder, its cgroup) is swept when a run or
@@ -34,7 +34,7 @@ import sqlalchemy
 from nbgrader.api import SubmittedAssignment
 
 from autograder import status as statuses
-from autograder.course import CourseError
+from autograder.course import CourseError, verdicts_dir
 from autograder.processes import kill_marked
 from autograder.progress import Progress, summary_table
 from autograder.recording import recorder
@@ -50,7 +50,7 @@ class WorkerError(RuntimeError):
 
 
 def fingerprint(content: bytes, source: bytes, cell_timeout: int) -> str:
-    """What a grade depends on: the submission, the source notebook, the time limit."""
+    """What a grade depends on: the submission, the source (notebook and verdicts), the time limit."""
     digest = hashlib.sha256()
     for part in (content, source, str(cell_timeout).encode()):
         digest.update(hashlib.sha256(part).digest())
@@ -261,7 +261,8 @@ def grade_class(course, assignment: str, folder, workers: int | None = None, for
         sweep_stale_kernels()
         shutil.rmtree(course.root / ".grading" / assignment, ignore_errors=True)
         collected = collect(folder, course.root, assignment, notebook)
-        source = (course.root / "source" / assignment / notebook).read_bytes()
+        source = ((course.root / "source" / assignment / notebook).read_bytes()
+                  + (verdicts_dir(course.root) / f"{assignment}.json").read_bytes())
         with recorder(course, assignment) as writer:
             report = _grade_collected(writer, collected, source, workers, force,
                                       submission_timeout, stream)

@@ -15,7 +15,7 @@ import pytest
 
 from autograder import cli
 from autograder.class_grading import _job_prefix, grade_class
-from autograder.course import Course
+from autograder.course import Course, verdicts_dir
 from autograder.processes import marked
 from autograder.submissions import collect
 from tests.classroom import NAME, honest_class, new_course, processes_with, release_of, write_flat
@@ -60,6 +60,10 @@ def test_rerun_grades_only_what_changed(honest):
     third = grade_class(course, NAME, honest["folder"], workers=2)
     assert (third.graded, third.skipped) == (1, len(honest["students"]) - 1)
     assert first.graded + first.skipped == len(honest["students"])
+    verdicts = verdicts_dir(course.root) / f"{NAME}.json"
+    verdicts.write_text(verdicts.read_text() + "\n")  # new verdicts, same notebook: regrade all
+    fourth = grade_class(course, NAME, honest["folder"], workers=2)
+    assert (fourth.graded, fourth.skipped) == (len(honest["students"]), 0)
 
 
 def _finished(db: Path) -> int:
