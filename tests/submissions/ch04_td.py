@@ -145,6 +145,10 @@ def n_step_return(rewards, bootstrap_value, gamma):
     "double_q_reports_the_sum": (
         {"double_q_one_table_per_step"},
         _edit(td_control.double_q_learning, "ControlRun((q1 + q2) / 2,", "ControlRun(q1 + q2,")),
+    "double_q_always_updates_q1": (
+        {"double_q_one_table_per_step", "double_q_max_bias"},
+        _edit(td_control.double_q_learning, "learner, other = (q1, q2) if rng.random() < 0.5 else (q2, q1)",
+              "learner, other = q1, q2")),
     "double_q_selects_and_evaluates_with_one_table": (
         {"double_q_max_bias"},
         _edit(td_control.double_q_learning,
