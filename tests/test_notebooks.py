@@ -1,5 +1,6 @@
 """The generated nbgrader source notebooks: up to date, well formed, and built as specified."""
 import ast
+import functools
 import inspect
 import subprocess
 import textwrap
@@ -11,6 +12,12 @@ from autograder.notebooks import REPO, all_assignments, build, exercise_source, 
 from autograder.spec import Assignment, Exercise, Test
 
 ASSIGNMENTS = all_assignments()
+
+
+@functools.cache
+def _built(name: str):
+    """The generated notebook and verdicts of an assignment, built once per test run."""
+    return build({a.name: a for a in ASSIGNMENTS}[name])
 AUDIT = REPO.parent / "shared" / "tools" / "audit_notebooks.py"
 
 
@@ -43,7 +50,7 @@ def test_shared_audit_finds_no_problem():
 
 @pytest.mark.parametrize("assignment", ASSIGNMENTS, ids=lambda a: a.name)
 def test_test_cells_have_points_and_are_locked(assignment):
-    cells = [c.metadata.get("nbgrader", {}) for c in build(assignment)[0].cells]
+    cells = [c.metadata.get("nbgrader", {}) for c in _built(assignment.name)[0].cells]
     graded = [meta for meta in cells if meta.get("grade")]
     assert len(graded) == len(assignment.tests) > 0
     assert all(meta["locked"] and meta["points"] > 0 for meta in graded)
@@ -56,7 +63,7 @@ HIDDEN = 'check_close(_answer(1), 2.0, "_answer(1)")'
 @pytest.mark.parametrize("assignment", ASSIGNMENTS, ids=lambda a: a.name)
 def test_hidden_tests_hold_no_expected_value(assignment):
     """The notebook's hidden regions only report; every check is in the verdicts file."""
-    notebook, verdicts = build(assignment)
+    notebook, verdicts = _built(assignment.name)
     for cell in notebook.cells:
         meta = cell.metadata.get("nbgrader", {})
         if meta.get("grade"):
