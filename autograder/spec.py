@@ -62,9 +62,12 @@ class Test:
     """A graded, locked test cell.
 
     ``visible`` runs for the student before submission and should say what it expects.
-    ``hidden`` is removed from the student's copy and runs only when grading. Both may use
-    ``$name`` placeholders, filled with Python literals of the values that ``expected()``
-    returns (computed by the reference solutions when the notebook is generated).
+    ``hidden`` is removed from the student's copy and runs only when grading; it needs at least
+    one check, and each of its checks is judged by the grader outside the kernel
+    (``autograder.judging``), so it must be a top-level statement whose expected values are
+    literals. Both may use ``$name`` placeholders, filled with Python literals of the values
+    that ``expected()`` returns (computed by the reference solutions when the notebook is
+    generated).
     """
 
     __test__ = False  # a cell specification, not a pytest test class
