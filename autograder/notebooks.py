@@ -76,10 +76,8 @@ def exercise_source(function) -> str:
 def _check_last_statement(test: Test, source: str) -> None:
     """nbgrader reads a number that a test cell displays as partial credit: allow none."""
     last = ast.parse(source).body[-1]
-    name = getattr(getattr(last, "value", None), "func", None)
-    returns_none = isinstance(last, ast.Expr) and isinstance(last.value, ast.Call) and (
-        getattr(name, "id", "").startswith("check_") or getattr(name, "id", "") == "report")
-    if isinstance(last, ast.Expr) and not returns_none:
+    called = getattr(last.value.func, "id", "") if isinstance(getattr(last, "value", None), ast.Call) else ""
+    if isinstance(last, ast.Expr) and not (called.startswith("check_") or called == "report"):
         raise ValueError(f"test {test.grade_id}: its last statement displays a value, which "
                          "nbgrader would take as partial credit")
 

@@ -88,9 +88,10 @@ class LimitOutputSize(LimitOutput):
                 if output.output_type == "stream" and len(output.text) > self.max_chars:
                     cut = len(output.text) - self.max_chars
                     output.text = output.text[:self.max_chars] + f"\n... {cut} more characters cut ...\n"
-                elif "data" in output and sum(len(str(v)) for v in output.data.values()) > self.max_chars:
+                elif "data" in output:
                     size = sum(len(str(v)) for v in output.data.values())
-                    output.data = {"text/plain": f"... a displayed output of {size} characters cut ..."}
+                    if size > self.max_chars:
+                        output.data = {"text/plain": f"... a displayed output of {size} characters cut ..."}
         return super().preprocess_cell(cell, resources, cell_index)
 
 

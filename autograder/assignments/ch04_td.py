@@ -291,7 +291,7 @@ ASSIGNMENT = Assignment("ch04_td", [
         import gymnasium as gym
 
         import rlcourse  # registers the course environments
-        from rlcourse.checks import StepBudget, check_between, check_close, check_equal, check_fraction, check_share
+        from rlcourse.checks import StepBudget, check_between, check_close, check_equal, check_fraction
     """, "setup"),
     Markdown("""
         From chapter 1 you have the episode container, the agent-environment loop, discounted
