@@ -18,7 +18,7 @@ ASSIGNMENTS = all_assignments()
 def _built(name: str):
     """The generated notebook and verdicts of an assignment, built once per test run."""
     return build({a.name: a for a in ASSIGNMENTS}[name])
-AUDIT = REPO.parent / "shared" / "tools" / "audit_notebooks.py"
+AUDIT = REPO / "tools" / "audit_notebooks.py"
 
 
 @pytest.mark.parametrize("assignment", ASSIGNMENTS, ids=lambda a: a.name)
@@ -41,11 +41,46 @@ def test_solution_regions_are_the_reference_bodies(assignment):
         assert ast.dump(ast.parse(cells[exercise.function.__name__])) == ast.dump(ast.parse(reference))
 
 
-def test_shared_audit_finds_no_problem():
-    assert AUDIT.exists(), f"the course's shared notebook audit is missing: expected {AUDIT}"
+def test_audit_finds_no_problem():
     result = subprocess.run([sys.executable, str(AUDIT), str(REPO / "notebooks")],
                             capture_output=True, text=True)
     assert result.returncode == 0, result.stdout
+    assert f"audited {len(ASSIGNMENTS)} notebook(s): 0 problem(s)" in result.stdout
+
+
+def _spoil_first(cell_kind, change):
+    """A copy of chapter 1's notebook with ``change(cell)`` applied to its first cell of a kind."""
+    notebook = nbformat.read(path_of(ASSIGNMENTS[0]), as_version=4)
+    kinds = {"test": lambda meta: meta.get("grade") and not meta.get("solution"),
+             "solution": lambda meta: meta.get("solution") and not meta.get("grade")}
+    cell = next(c for c in notebook.cells if kinds[cell_kind](c.metadata.get("nbgrader", {})))
+    change(cell)
+    return notebook
+
+
+def _hidden_check(cell):
+    cell.source = cell.source.replace("### END HIDDEN TESTS", "check_close(1, 1, 'x')\n### END HIDDEN TESTS")
+
+
+SPOILED = {
+    "graded test cell is not locked": ("test", lambda c: c.metadata.nbgrader.update(locked=False)),
+    "worth 0 points": ("test", lambda c: c.metadata.nbgrader.update(points=0)),
+    "without a hidden-test region": ("test", lambda c: setattr(c, "source", c.source.split("### BEGIN HIDDEN")[0])),
+    "calls a check in the kernel": ("test", _hidden_check),
+    "may write to stderr": ("test", lambda c: setattr(c, "source", "import sys; sys.stderr.write('x')\n" + c.source)),
+    "stored outputs": ("test", lambda c: c.outputs.append(nbformat.v4.new_output("stream", text="x"))),
+    "unbalanced": ("solution", lambda c: setattr(c, "source", c.source.replace("### END SOLUTION", ""))),
+    "no BEGIN/END SOLUTION region": ("solution", lambda c: setattr(c, "source", "def f():\n    pass\n")),
+    "also used by cell": ("solution", lambda c: c.metadata.nbgrader.update(grade_id="setup")),
+}
+
+
+@pytest.mark.parametrize("problem", SPOILED)
+def test_audit_reports_each_kind_of_problem(problem, tmp_path):
+    cell_kind, change = SPOILED[problem]
+    nbformat.write(_spoil_first(cell_kind, change), tmp_path / "spoiled.ipynb")
+    result = subprocess.run([sys.executable, str(AUDIT), str(tmp_path)], capture_output=True, text=True)
+    assert result.returncode == 1 and problem in result.stdout, result.stdout
 
 
 @pytest.mark.parametrize("assignment", ASSIGNMENTS, ids=lambda a: a.name)
