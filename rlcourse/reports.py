@@ -25,15 +25,24 @@ class ReportError(ValueError):
 
 
 def encode(key: str, value) -> str:
-    """The report text for ``value`` (anything that numpy turns into an array of numbers)."""
+    """The report text for ``value`` (anything that numpy turns into an array of numbers, or a
+    torch tensor)."""
     try:
-        array = np.asarray(value)
+        array = np.asarray(_plain(value))
         kind = _KINDS[array.dtype.kind]
         payload = {"dtype": kind, "shape": list(array.shape),
                    "data": array.astype(kind).ravel().tolist()}
     except Exception:  # any object at all may come back from student code
         payload = {"unreadable": _describe(value)}
     return json.dumps({"key": key, "value": payload})
+
+
+def _plain(value):
+    """A torch tensor (anything with ``detach``, found without importing torch) as its detached
+    CPU numpy values, so that a tensor that requires grad reports its numbers; else ``value``."""
+    if hasattr(value, "detach") and hasattr(value, "cpu"):
+        return value.detach().cpu().numpy()
+    return value
 
 
 def _describe(value) -> str:
