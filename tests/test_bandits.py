@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from rlcourse.envs import GaussianBandits
-from solutions import bandits as b
+from rlcourse.envs import BernoulliBandits, GaussianBandits
+from solutions import bandit_figures, bandits as b
 
 
 def test_incremental_mean_is_the_sample_mean():
@@ -86,7 +86,29 @@ def test_gradient_agent_baseline_is_the_average_of_earlier_rewards():
     np.testing.assert_allclose(agent.preferences, [[0.1, -0.1]])
 
 
-def test_bandit_batches_share_problems_across_methods_with_one_seed():
+def test_bandit_batches_share_problems_across_methods_with_one_seed(monkeypatch):
     first = GaussianBandits(10, 10, np.random.default_rng(7)).q_star
     second = GaussianBandits(10, 10, np.random.default_rng(7)).q_star
     np.testing.assert_array_equal(first, second)
+    # Every method of a figure faces the same problems: record the problems each one is run on.
+    faced = []
+
+    def recording(cls):
+        class Recording(cls):
+            def __init__(self, *args, **kwargs):
+                super().__init__(*args, **kwargs)
+                faced.append(self.values.copy())
+        return Recording
+    monkeypatch.setattr(b, "GaussianBandits", recording(GaussianBandits))
+    monkeypatch.setattr(bandit_figures, "BernoulliBandits", recording(BernoulliBandits))
+    for figure in (bandit_figures.regret_curves, bandit_figures.figure_2_4, bandit_figures.figure_2_5,
+                   bandit_figures.figure_2_2):
+        faced.clear()
+        figure(seed=7, n_runs=20, n_steps=3)
+        assert len(faced) >= 2, figure.__name__
+        for problems in faced[1:]:
+            np.testing.assert_array_equal(problems, faced[0], err_msg=figure.__name__)
+    seed_7 = faced[0]
+    faced.clear()
+    bandit_figures.figure_2_2(seed=8, n_runs=20, n_steps=3)
+    assert faced[0].shape == seed_7.shape and not np.array_equal(faced[0], seed_7)  # the seed decides them
