@@ -83,13 +83,14 @@ def parent_folders(mountinfo: str, cgroup: str) -> list[Path]:
     ``mountinfo`` and ``cgroup`` are the texts of ``/proc/self/mountinfo`` and
     ``/proc/self/cgroup``. Memory comes from the v1 ``memory`` hierarchy, else from the v2 group
     if ``memory`` is in its ``cgroup.subtree_control``; the task limit likewise from v1 ``pids``,
-    else v2. Raises CgroupError when there is no memory controller to use.
+    else v2; CPU time from v1 ``cpuacct``, else v2. Raises CgroupError when there is no memory
+    controller to use.
     """
     groups = _memberships(cgroup)
     v1, v2 = {}, None
     for fstype, options, root, mount_point in _cgroup_mounts(mountinfo):
         if fstype == "cgroup":
-            for controller in ("memory", "pids"):
+            for controller in ("memory", "pids", "cpuacct"):
                 if controller in options and controller in groups and controller not in v1:
                     v1[controller] = _folder(mount_point, root, groups[controller])
         elif v2 is None and "" in groups:
@@ -97,6 +98,8 @@ def parent_folders(mountinfo: str, cgroup: str) -> list[Path]:
     enabled = _subtree_controllers(v2) if v2 is not None else set()
     chosen = {controller: v1.get(controller) or (v2 if controller in enabled else None)
               for controller in ("memory", "pids")}
+    # CPU time: v1's cpuacct hierarchy, else v2's cpu.stat (there with or without the controller).
+    chosen["cpuacct"] = v1.get("cpuacct") or (v2 if chosen["memory"] == v2 else None)
     if chosen["memory"] is None:
         raise CgroupError("no memory cgroup to use: no cgroup v1 memory hierarchy, and the "
                           "memory controller is not enabled below this process's cgroup v2 "
@@ -172,6 +175,7 @@ class KernelCgroup:
     def __init__(self, folders, memory_limit: int):
         self.folders = tuple(Path(folder) for folder in folders)
         self.memory_limit = memory_limit  # bytes, for all the group's processes together
+        self.over_cpu = False  # stopped by stop_on_cpu
         self._unwatched = threading.Event()
 
     @property
@@ -245,6 +249,33 @@ class KernelCgroup:
                 if (folder / control).exists():
                     return int((folder / control).read_text().split()[0])
         return None
+
+    def cpu_seconds(self) -> float | None:
+        """CPU time the group's processes have used so far, in seconds (None: not counted)."""
+        for folder in self.folders:
+            if (folder / "cpuacct.usage").exists():  # v1, nanoseconds
+                return int((folder / "cpuacct.usage").read_text().split()[0]) / 1e9
+            if (folder / "cpu.stat").exists():  # v2, microseconds
+                return _counters(folder / "cpu.stat").get("usage_usec", 0) / 1e6
+        return None
+
+    def stop_on_cpu(self, limit_seconds: float, poll_seconds: float = POLL_SECONDS) -> None:
+        """Kill the whole group once its processes have used ``limit_seconds`` of CPU time in
+        all (a thread reads the count every ``poll_seconds`` s, until :meth:`remove`); then
+        :attr:`over_cpu` is set."""
+        if self.cpu_seconds() is None:
+            return
+
+        def watch() -> None:
+            while not self._unwatched.wait(poll_seconds):
+                try:
+                    if self.cpu_seconds() >= limit_seconds:
+                        self.over_cpu = True
+                        self.kill()
+                        return
+                except (OSError, CgroupError, TypeError):
+                    return  # the group is being removed
+        threading.Thread(target=watch, name=f"cpu-watch-{self.name}", daemon=True).start()
 
     def kill(self) -> None:
         """SIGKILL every process of the group, and wait until none is left."""

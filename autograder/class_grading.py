@@ -8,12 +8,19 @@ Design:
 - This process alone writes the class's gradebook (sqlite or PostgreSQL): each result is one
   transaction holding the cell grades and the status row (``autograder.recording``).
 - Each submission has a fingerprint (its bytes, the source notebook and its hidden-test
-  verdicts, the cell time limit); a submission whose fingerprint is already in the status table
-  is not graded again, so a re-run is idempotent and a killed run resumes where it stopped.
-- A submission gets ``submission_timeout`` seconds of wall time in all; past that its worker is
-  killed with every process the submission started, and a fresh worker takes over. What a
-  killed worker's kernel leaves behind (its private folder, its cgroup) is swept when a run or
-  a worker starts.
+  verdicts, every grading limit, and the code that judges and scores: the check helpers, the
+  report decoder, the judging and scoring steps); a submission whose fingerprint is already in
+  the status table is not graded again, so a re-run is idempotent and a killed run resumes
+  where it stopped.
+- A submission is held to its CPU-time limits in its kernel's cgroup (``autograder.sandbox``);
+  past ``Limits.submission_wall_seconds`` of wall time in all (a kernel that only waits) its
+  worker is killed with every process the submission started, and a fresh worker takes over.
+  What a killed worker's kernel leaves behind (its private folder, its cgroup) is swept when a
+  run or a worker starts.
+- Workers start with a small environment of their own (``WORKER_ENVIRONMENT``): nothing the
+  instructor's shell holds (a database URL, a token) reaches them or their kernels.
+- Nothing about one submission stops the run: whatever goes wrong while grading or recording
+  it becomes that student's "could not be graded" row, with the reason in words.
 """
 import fcntl
 import hashlib
@@ -33,28 +40,51 @@ from pathlib import Path
 import sqlalchemy
 from nbgrader.api import SubmittedAssignment
 
+from autograder import judging, preprocessors
 from autograder import status as statuses
-from autograder.course import CourseError, verdicts_dir
+from autograder.course import CourseError, venv_path, verdicts_dir
+from autograder.limits import Limits
 from autograder.processes import kill_marked
 from autograder.progress import Progress, summary_table
 from autograder.recording import recorder
 from autograder.sandbox import sweep_stale_kernels
+from autograder.safe_files import UnsafeFile, read_regular
 from autograder.submissions import STUDENT_ID, collect
+from rlcourse import checks, reports
 
-SUBMISSION_TIMEOUT_SECONDS = 900  # wall time for all cells of one submission together
 WORKER_START_SECONDS = 300
+# What a worker keeps of this process's environment (and LC_* variables): where things are,
+# language and threads; never credentials.
+WORKER_ENVIRONMENT = ("HOME", "USER", "LOGNAME", "LANG", "LC_ALL", "TZ", "TMPDIR", "PYTHONPATH",
+                      "PYTHONHASHSEED", "VIRTUAL_ENV", "MPLBACKEND", "OMP_NUM_THREADS",
+                      "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_CORETYPE",
+                      "OPENBLAS_L2_SIZE")
+# The code that turns what a kernel reported into points: a change in it may change a grade.
+JUDGING_CODE = (checks, reports, judging, preprocessors)
 
 
 class WorkerError(RuntimeError):
     """A worker could not start: the message is the worker's."""
 
 
-def fingerprint(content: bytes, source: bytes, cell_timeout: int) -> str:
-    """What a grade depends on: the submission, the source (notebook and verdicts), the time limit."""
+def _judging_code() -> bytes:
+    return b"".join(Path(module.__file__).read_bytes() for module in JUDGING_CODE)
+
+
+def grade_fingerprint(content: bytes, source: bytes, limits: Limits) -> str:
+    """What a grade depends on: the submission, the source (notebook and verdicts), the limits
+    and the judging code."""
     digest = hashlib.sha256()
-    for part in (content, source, str(cell_timeout).encode()):
+    for part in (content, source, limits.to_json().encode(), _judging_code()):
         digest.update(hashlib.sha256(part).digest())
     return digest.hexdigest()
+
+
+def worker_environment() -> dict:
+    """The environment of a worker: ``WORKER_ENVIRONMENT`` of this one, this venv first on PATH."""
+    kept = {name: value for name, value in os.environ.items()
+            if name in WORKER_ENVIRONMENT or name.startswith("LC_")}
+    return {**kept, "PATH": venv_path()}
 
 
 class WorkerProcess:
@@ -68,11 +98,10 @@ class WorkerProcess:
     def start(self) -> None:
         self.scratch.parent.mkdir(parents=True, exist_ok=True)
         log = open(self.scratch.with_suffix(".log"), "ab")
-        env = {**os.environ, "PATH": str(Path(sys.executable).parent) + os.pathsep + os.environ.get("PATH", "")}
         self.process = subprocess.Popen(
             [sys.executable, "-m", "autograder.worker", str(self.course.root), str(self.scratch),
-             self.assignment, str(self.course.cell_timeout), self.job_prefix],
-            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=log, env=env,
+             self.assignment, self.course.limits.to_json(), self.job_prefix],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=log, env=worker_environment(),
             start_new_session=True, text=True, bufsize=1)
         log.close()
         reply = self._read(WORKER_START_SECONDS)
@@ -99,8 +128,9 @@ class WorkerProcess:
         alive = self.process.poll() is None
         self.kill()
         if alive:
-            reason = (f"timed out: grading took longer than {timeout:g} s in all, so it was stopped "
-                      "(e.g. a loop that ignores the interrupt sent at the per-cell time limit)")
+            reason = (f"timed out: grading took longer than {timeout:g} s of wall-clock time in all, "
+                      "so it was stopped (e.g. a loop that waits and ignores the interrupt sent at "
+                      "the per-cell time limit)")
         else:
             reason = (f"the grading process died (exit status {self.process.returncode}), "
                       "e.g. the notebook used up the memory")
@@ -170,8 +200,12 @@ def _todo(course, assignment, known, students, source, force) -> tuple[dict, int
     notebook = course.notebook_name(assignment)
     todo, skipped = {}, 0
     for student in students:
-        content = (course.root / "submitted" / student / assignment / notebook).read_bytes()
-        mark = fingerprint(content, source, course.cell_timeout)
+        try:
+            content = read_regular(course.root / "submitted" / student / assignment / notebook,
+                                   course.limits.notebook_bytes, "the submitted notebook")
+        except UnsafeFile as error:
+            content = str(error).encode()  # graded (and refused) again only if that changes
+        mark = grade_fingerprint(content, source, course.limits)
         previous = known.get((assignment, student))
         if not force and previous is not None and previous.fingerprint == mark:
             skipped += 1
@@ -240,16 +274,15 @@ def _summary_rows(writer, students) -> list[tuple]:
 
 
 def grade_class(course, assignment: str, folder, workers: int | None = None, force: bool = False,
-                submission_timeout: float = SUBMISSION_TIMEOUT_SECONDS, stream=None) -> ClassReport:
+                stream=None) -> ClassReport:
     """Collect every submission in ``folder`` and grade those not graded yet in this form.
 
     Args:
-        course: the ``Course``.
+        course: the ``Course`` (its ``limits`` hold for every submission).
         assignment: the assignment's name.
         folder: submissions in nbgrader's layout or a flat ``<student>.ipynb`` / ``.zip`` export.
         workers: worker processes (default: the number of cores).
         force: grade every submission again, changed or not.
-        submission_timeout: wall-time limit of one submission, in seconds.
         stream: where the progress line goes (default: stderr).
     """
     start = time.monotonic()
@@ -260,12 +293,11 @@ def grade_class(course, assignment: str, folder, workers: int | None = None, for
         kill_marked(_job_prefix(course, assignment))  # left over by a run killed with -9
         sweep_stale_kernels()
         shutil.rmtree(course.root / ".grading" / assignment, ignore_errors=True)
-        collected = collect(folder, course.root, assignment, notebook)
+        collected = collect(folder, course.root, assignment, notebook, course.limits.notebook_bytes)
         source = ((course.root / "source" / assignment / notebook).read_bytes()
                   + (verdicts_dir(course.root) / f"{assignment}.json").read_bytes())
         with recorder(course, assignment) as writer:
-            report = _grade_collected(writer, collected, source, workers, force,
-                                      submission_timeout, stream)
+            report = _grade_collected(writer, collected, source, workers, force, stream)
         report.rows += [(s, "not collected", None, None, why)
                         for s, why in sorted(collected.problems.items()) if not STUDENT_ID.match(s)]
         report.elapsed = time.monotonic() - start
@@ -275,7 +307,7 @@ def grade_class(course, assignment: str, folder, workers: int | None = None, for
 
 
 def _grade_collected(writer, collected, source: bytes, workers: int, force: bool,
-                     submission_timeout: float, stream) -> ClassReport:
+                     stream) -> ClassReport:
     """Grade the collected submissions not graded yet; record each result as it comes."""
     course, assignment = writer.course, writer.assignment
     todo, skipped = _todo(course, assignment, statuses.read(writer.session, assignment),
@@ -286,7 +318,7 @@ def _grade_collected(writer, collected, source: bytes, workers: int, force: bool
     report = ClassReport(skipped=skipped)
 
     def on_result(result: dict, mark: str | None = None) -> None:
-        writer.record(result, mark or todo[result["student"]])
+        result = _record(writer, result, mark or todo[result["student"]])
         ok = result["status"] == statuses.GRADED
         report.graded += ok
         report.failed += not ok
@@ -294,9 +326,28 @@ def _grade_collected(writer, collected, source: bytes, workers: int, force: bool
 
     for student, why in sorted(unreadable.items()):
         on_result({"student": student, "status": statuses.NOT_GRADED, "reason": why,
-                   "notes": [], "grades": {}}, fingerprint(why.encode(), source, course.cell_timeout))
+                   "notes": [], "grades": {}}, grade_fingerprint(why.encode(), source, course.limits))
     if todo:
-        _run_pool(course, assignment, todo, min(workers, len(todo)), submission_timeout, on_result)
+        _run_pool(course, assignment, todo, min(workers, len(todo)),
+                  course.limits.submission_wall_seconds, on_result)
     progress.close()
     report.rows = _summary_rows(writer, set(collected.students) | set(unreadable))
     return report
+
+
+def _record(writer, result: dict, mark: str) -> dict:
+    """Record ``result``; if that fails, record why instead, as that student's "could not be
+    graded" row (and if even that fails, say so and go on: the next run grades them again)."""
+    try:
+        writer.record(result, mark)
+        return result
+    except Exception as error:  # noqa: BLE001  one student's problem must not stop the class
+        failed = {"student": result["student"], "status": statuses.NOT_GRADED, "notes": [],
+                  "grades": {}, "reason": f"internal error of the grader while recording the "
+                                          f"result: {type(error).__name__}: {error}"}
+    try:
+        writer.record(failed, mark)
+    except Exception as error:  # noqa: BLE001
+        print(f"rl-course-grade: could not record {result['student']}: {error}", file=sys.stderr)
+        failed["reason"] += " (not recorded: graded again by the next run)"
+    return failed

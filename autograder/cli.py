@@ -1,31 +1,44 @@
 """rl-course-grade: set up a course, release assignments, grade a class, export, feedback.
 
-    rl-course-grade setup    COURSE_DIR [--db URL] [--memory-limit 2G]
+    rl-course-grade setup    COURSE_DIR [--db URL] [--memory-limit 2G] [--cell-timeout S]
+                             [--submission-timeout S] [--max-notebook-size 20M] [--tasks N]
     rl-course-grade release  COURSE_DIR ASSIGNMENT
     rl-course-grade grade    COURSE_DIR ASSIGNMENT SUBMISSIONS_DIR [--workers N] [--force]
+                             [--cell-timeout S] [--submission-timeout S]
     rl-course-grade export   COURSE_DIR grades.csv
     rl-course-grade feedback COURSE_DIR ASSIGNMENT
 
-Every command takes ``--db URL`` to use another gradebook than the one the course names.
+Every command takes ``--db URL`` to use another gradebook than the one the course names. The
+grading limits (``autograder.limits``) are set once by ``setup`` and kept in the course's
+``nbgrader_config.py``; ``grade`` may change the two time limits for one run.
 """
 import argparse
 import os
 import sys
 from pathlib import Path
 
-from autograder.class_grading import SUBMISSION_TIMEOUT_SECONDS, grade_class
-from autograder.course import CELL_TIMEOUT_SECONDS, MEMORY_LIMIT, Course, CourseError
+from autograder.class_grading import grade_class
+from autograder.course import Course, CourseError, configured_limits
 from autograder.exporting import export_with_status
+from autograder.limits import Limits
+
+DEFAULTS = Limits()
 
 
 def _course(args) -> Course:
-    return Course(args.course, db_url=args.db,
-                  cell_timeout=getattr(args, "cell_timeout", CELL_TIMEOUT_SECONDS))
+    limits = configured_limits(args.course) if (args.course / "nbgrader_config.py").is_file() else None
+    if limits is not None:
+        limits = limits.but(cell_seconds=getattr(args, "cell_timeout", None),
+                            submission_seconds=getattr(args, "submission_timeout", None))
+    return Course(args.course, db_url=args.db, limits=limits)
 
 
 def _setup(args) -> int:
     """Create (or refresh) a course directory with every assignment and an empty gradebook."""
-    course = Course.create(args.course, db_url=args.db, memory_limit=args.memory_limit)
+    limits = DEFAULTS.but(memory_bytes=args.memory_limit, cell_seconds=args.cell_timeout,
+                          submission_seconds=args.submission_timeout, tasks=args.tasks,
+                          notebook_bytes=args.max_notebook_size)
+    course = Course.create(args.course, db_url=args.db, limits=limits)
     print(f"course directory {course.root} with assignments: {', '.join(course.assignments)}")
     return 0
 
@@ -41,7 +54,7 @@ def _grade(args) -> int:
     """Collect a folder of submissions and autograde the whole class in parallel."""
     course = _course(args)
     report = grade_class(course, args.assignment, args.submissions, workers=args.workers,
-                         force=args.force, submission_timeout=args.submission_timeout)
+                         force=args.force)
     print(report.table())
     return 1 if report.failed or any(row[1] != "graded" for row in report.rows) else 0
 
@@ -63,16 +76,28 @@ def _feedback(args) -> int:
     return 0
 
 
-def _size(text: str) -> int:
-    """Bytes from ``2G``, ``512M`` or a plain number of bytes."""
-    units = {"K": 1024, "M": 1024 ** 2, "G": 1024 ** 3}
+def _bytes(text: str, units: dict) -> int:
+    """Bytes from ``2G``, ``512M`` or a plain number of bytes, in ``units``."""
     text = text.strip().upper().removesuffix("B")
     try:
-        value = int(float(text[:-1]) * units[text[-1]]) if text[-1:] in units else int(text)
+        return int(float(text[:-1]) * units[text[-1]]) if text[-1:] in units else int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"not a size: {text!r} (e.g. 2G, 512M)") from None
+
+
+def _size(text: str) -> int:
+    """A memory limit: ``2G`` is 2 GiB; at least 64 MiB."""
+    value = _bytes(text, {"K": 1024, "M": 1024 ** 2, "G": 1024 ** 3})
     if value < 64 * 1024 ** 2:
         raise argparse.ArgumentTypeError("must be at least 64M (a kernel needs that to start)")
+    return value
+
+
+def _file_size(text: str) -> int:
+    """A file size: ``20M`` is 20 MB (decimal, as file managers show it); at least 1 kB."""
+    value = _bytes(text, {"K": 1000, "M": 1000 ** 2, "G": 1000 ** 3})
+    if value < 1000:
+        raise argparse.ArgumentTypeError("must be at least 1K")
     return value
 
 
@@ -98,21 +123,29 @@ def parser() -> argparse.ArgumentParser:
         command.add_argument("--db", metavar="URL", help="gradebook database (SQLAlchemy URL), "
                              "e.g. postgresql+psycopg://grader@localhost/rl_course")
         command.set_defaults(handler=handler)
+        if name in ("setup", "grade"):
+            command.add_argument("--cell-timeout", type=_positive, default=None,
+                                 help="CPU seconds one cell may use "
+                                      f"(default {DEFAULTS.cell_seconds}; waiting counts up to "
+                                      f"{DEFAULTS.wall_factor} times as long)")
+            command.add_argument("--submission-timeout", type=_positive, default=None,
+                                 help="CPU seconds one submission may use in all "
+                                      f"(default {DEFAULTS.submission_seconds})")
         if name == "setup":
-            command.add_argument("--memory-limit", type=_size, default=MEMORY_LIMIT,
+            command.add_argument("--memory-limit", type=_size, default=None,
                                  help="memory a grading kernel and all it starts may use together, "
-                                      f"e.g. 2G (default {MEMORY_LIMIT // 1024 ** 3}G)")
+                                      f"e.g. 2G (default {DEFAULTS.memory_bytes // 1024 ** 3}G)")
+            command.add_argument("--tasks", type=_positive, default=None,
+                                 help="processes and threads a grading kernel and all it starts may "
+                                      f"have (default {DEFAULTS.tasks})")
+            command.add_argument("--max-notebook-size", type=_file_size, default=None,
+                                 help="largest submitted notebook (unpacked, for a zip), e.g. 20M "
+                                      f"(default {DEFAULTS.notebook_bytes // 1000 ** 2}M)")
         if name == "grade":
             command.add_argument("--workers", type=_positive, default=os.cpu_count() or 1,
                                  help="worker processes (default: the number of cores)")
             command.add_argument("--force", action="store_true",
                                  help="grade every submission again, even unchanged ones")
-            command.add_argument("--cell-timeout", type=_positive, default=CELL_TIMEOUT_SECONDS,
-                                 help=f"seconds one cell may run (default {CELL_TIMEOUT_SECONDS})")
-            command.add_argument("--submission-timeout", type=_positive,
-                                 default=SUBMISSION_TIMEOUT_SECONDS,
-                                 help="seconds one submission may take in all "
-                                      f"(default {SUBMISSION_TIMEOUT_SECONDS})")
     return top
 
 

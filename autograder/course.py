@@ -20,16 +20,16 @@ from nbgrader.plugins.export import CsvExportPlugin
 from traitlets.config import Config, PyFileConfigLoader
 
 from autograder import judging, sandbox
+from autograder.limits import Limits
 from autograder.notebooks import NOTEBOOKS
 
 COURSE_ID = "rl-course"
-CELL_TIMEOUT_SECONDS = 60  # per cell; nbgrader's default of 30 s is set explicitly instead
-MAX_OUTPUT_CHARS = 100_000  # per stream output of a cell, in the graded notebook and feedback
-MEMORY_LIMIT = sandbox.DEFAULT_MEMORY_LIMIT  # bytes for a kernel and all it starts, together
 
-# nbgrader's autograde steps, with three of ours: hidden tests are judged outside the kernel,
-# scores come from errors alone, outputs are capped in size.
+# nbgrader's autograde steps, with four of ours: hidden parts of test cells run as cells of
+# their own and are judged outside the kernel, scores come from errors alone, outputs are
+# capped in size.
 AUTOGRADE_PREPROCESSORS = [
+    "autograder.preprocessors.SplitHiddenTests",
     "nbgrader.preprocessors.Execute",
     "autograder.preprocessors.JudgeHiddenTests",
     "nbgrader.preprocessors.IgnorePattern",
@@ -61,26 +61,28 @@ def verdicts_dir(root) -> Path:
     return Path(root) / ".grading" / "verdicts"
 
 
-def settings(root: Path, db_url: str | None = None, cell_timeout: int = CELL_TIMEOUT_SECONDS,
-             memory_limit: int = MEMORY_LIMIT, sandboxed: bool = True) -> dict:
+def settings(root: Path, db_url: str | None = None, limits: Limits = Limits(),
+             sandboxed: bool = True) -> dict:
     """nbgrader settings of a course rooted at ``root``: the one source for the API and the file.
 
     The ``Execute`` step starts the kernel; with ``sandboxed`` (always, except in the tests
     that compare grades with and without it) it is ``autograder.sandbox.SandboxedExecute``,
-    whose kernels run confined: each process with at most ``memory_limit`` bytes of address
-    space, and the kernel with everything it starts at most ``memory_limit`` bytes of memory
-    together (a cgroup, where the machine allows one).
+    whose kernels run confined and are held to ``limits`` (CPU time per cell and in all,
+    memory and tasks of the kernel with all it starts); nbclient's own per-cell timeout is then
+    the wall-clock ceiling.
     """
     return {
         "CourseDirectory": {"root": str(root), "course_id": COURSE_ID,
                             "db_url": db_url or sqlite_url(root)},
-        "Execute": {"timeout": int(cell_timeout), "interrupt_on_timeout": True,
-                    "raise_on_iopub_timeout": True},
+        "Execute": {"timeout": limits.cell_wall_seconds if sandboxed else limits.cell_seconds,
+                    "interrupt_on_timeout": True, "raise_on_iopub_timeout": True},
         "Autograde": {"autograde_preprocessors": _autograde_preprocessors(sandboxed)},
         "GenerateFeedback": {"preprocessors": FEEDBACK_PREPROCESSORS},
         "JudgeHiddenTests": {"verdicts_dir": str(verdicts_dir(root))},
-        "LimitOutputSize": {"max_chars": MAX_OUTPUT_CHARS},
-        **_sandbox_settings(root, memory_limit),
+        "LimitOutputSize": {"max_chars": limits.output_chars},
+        "SandboxKernelManager": {"limits_json": limits.to_json(),
+                                 "kernels_dir": str(sandbox.kernels_dir(root))},
+        Limits.SECTION: limits.config(),
     }
 
 
@@ -89,11 +91,6 @@ def _autograde_preprocessors(sandboxed: bool) -> list[str]:
         return AUTOGRADE_PREPROCESSORS
     return [("autograder.sandbox.SandboxedExecute" if name == "nbgrader.preprocessors.Execute"
              else name) for name in AUTOGRADE_PREPROCESSORS]
-
-
-def _sandbox_settings(root: Path, memory_limit: int) -> dict:
-    return {"SandboxKernelManager": {"memory_limit": int(memory_limit),
-                                     "kernels_dir": str(sandbox.kernels_dir(root))}}
 
 
 def _configured(root: Path) -> dict:
@@ -105,24 +102,36 @@ def configured_db_url(root: Path) -> str:
     return _configured(root).get("CourseDirectory", {}).get("db_url") or sqlite_url(root)
 
 
-def configured_memory_limit(root: Path) -> int:
-    """The kernel memory limit written in the course's ``nbgrader_config.py``."""
-    return int(_configured(root).get("SandboxKernelManager", {}).get("memory_limit", MEMORY_LIMIT))
+def configured_limits(root: Path) -> Limits:
+    """The grading limits written in the course's ``nbgrader_config.py`` (defaults for a course
+    set up before they were all written there, taking its memory limit)."""
+    config = _configured(root)
+    section = dict(config.get(Limits.SECTION, {}))
+    old_memory = config.get("SandboxKernelManager", {}).get("memory_limit")
+    if old_memory is not None and "memory_bytes" not in section:
+        section["memory_bytes"] = old_memory
+    return Limits.from_config(section)
 
 
-def _config_file(root: Path, db_url: str | None = None, memory_limit: int = MEMORY_LIMIT) -> str:
+def _config_file(root: Path, db_url: str | None = None, limits: Limits = Limits()) -> str:
     lines = ["# nbgrader configuration of this course, written by `rl-course-grade setup`.",
              "c = get_config()  # noqa: F821"]
-    for section, values in settings(root, db_url, memory_limit=memory_limit).items():
+    for section, values in settings(root, db_url, limits).items():
         lines += [f"c.{section}.{key} = {value!r}" for key, value in values.items()]
     return "\n".join(lines) + "\n"
 
 
+def venv_path() -> str:
+    """PATH with this venv's ``bin/`` first: nbgrader runs the ``alembic`` and ``jupyter``
+    executables from PATH."""
+    return str(Path(sys.executable).parent) + os.pathsep + os.environ.get("PATH", "")
+
+
 @contextmanager
 def _venv_on_path():
-    """nbgrader runs the ``alembic`` and ``jupyter`` executables from PATH: put ours first."""
+    """This process, with this venv's ``bin/`` first on PATH for the block."""
     saved = os.environ.get("PATH", "")
-    os.environ["PATH"] = str(Path(sys.executable).parent) + os.pathsep + saved
+    os.environ["PATH"] = venv_path()
     try:
         yield
     finally:
@@ -141,25 +150,24 @@ class StepResult:
 class Course:
     """A course directory at ``root``; its gradebook is ``db_url`` or the one its config names."""
 
-    def __init__(self, root, db_url: str | None = None, cell_timeout: int = CELL_TIMEOUT_SECONDS,
-                 memory_limit: int | None = None, sandboxed: bool = True):
+    def __init__(self, root, db_url: str | None = None, limits: Limits | None = None,
+                 sandboxed: bool = True):
         self.root = Path(root).resolve()
         if not (self.root / "nbgrader_config.py").is_file():
             raise CourseError(f"{self.root} is not a course directory (no nbgrader_config.py): "
                               "create it with `rl-course-grade setup`")
         self.db_url = db_url or configured_db_url(self.root)
-        self.cell_timeout = int(cell_timeout)
-        self.memory_limit = int(memory_limit or configured_memory_limit(self.root))
+        self.limits = limits or configured_limits(self.root)
         self.sandboxed = sandboxed
 
     @classmethod
     def create(cls, root, notebooks: Path = NOTEBOOKS, db_url: str | None = None,
-               memory_limit: int = MEMORY_LIMIT, verdicts: Path = judging.VERDICTS) -> "Course":
+               limits: Limits = Limits(), verdicts: Path = judging.VERDICTS) -> "Course":
         """Set up ``root`` with every assignment under ``notebooks`` and an empty gradebook.
 
         Running it again refreshes the source notebooks and keeps the gradebook. ``db_url``
         (SQLAlchemy URL, e.g. ``postgresql+psycopg://user@host/db``) replaces the sqlite file;
-        ``memory_limit`` is what a grading kernel and all it starts may use together, in bytes.
+        ``limits`` are what grading one submission is held to (``autograder.limits``).
         Each assignment's hidden-test verdicts (``<verdicts>/<assignment>.json``) are copied to
         ``.grading/verdicts/``, after checking that they were written for its notebook.
         """
@@ -174,7 +182,7 @@ class Course:
             for notebook in sorted((Path(notebooks) / name).glob("*.ipynb")):
                 shutil.copy2(notebook, target / notebook.name)
             _copy_verdicts(Path(verdicts) / f"{name}.json", target, verdicts_dir(root))
-        (root / "nbgrader_config.py").write_text(_config_file(root, db_url, memory_limit),
+        (root / "nbgrader_config.py").write_text(_config_file(root, db_url, limits),
                                                  encoding="utf-8")
         sandbox.install_kernelspec(sandbox.kernels_dir(root))
         course = cls(root, db_url)
@@ -200,7 +208,7 @@ class Course:
             gradebook.close()
 
     def settings(self) -> dict:
-        return settings(self.root, self.db_url, self.cell_timeout, self.memory_limit, self.sandboxed)
+        return settings(self.root, self.db_url, self.limits, self.sandboxed)
 
     def api(self) -> NbGraderAPI:
         config = Config(self.settings())
@@ -232,17 +240,12 @@ class Course:
                               f"\n{result.get('log', '')}")
         return self.root / "release" / assignment
 
-    def submitted_students(self, assignment: str) -> list[str]:
-        submitted = self.root / "submitted"
-        if not submitted.is_dir():
-            return []
-        return sorted(p.parent.name for p in submitted.glob(f"*/{assignment}") if p.is_dir())
-
-    def autograde(self, assignment: str, student: str) -> StepResult:
-        """Grade one collected submission; nbgrader's own errors come back as data."""
+    def autograde(self, assignment: str, student: str, api: NbGraderAPI | None = None) -> StepResult:
+        """Grade one collected submission (with ``api``, e.g. a worker's, or a new one);
+        nbgrader's own errors come back as data."""
         self._check_assignment(assignment)
         with _venv_on_path():
-            result = self.api().autograde(assignment, student, force=True, create=True)
+            result = (api or self.api()).autograde(assignment, student, force=True, create=True)
         return StepResult(bool(result["success"]), result.get("error") or "", result.get("log") or "")
 
     def generate_feedback(self, assignment: str, student: str | None = None) -> StepResult:

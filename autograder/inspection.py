@@ -32,6 +32,22 @@ def _names(ids) -> str:
     return ", ".join(ids[:5]) + (f" and {len(ids) - 5} more" if len(ids) > 5 else "")
 
 
+# The nbgrader metadata of a released cell that says how it is graded.
+GRADING_FIELDS = ("grade", "solution", "locked", "task", "points")
+
+
+def _changed_metadata(released: dict, submitted: dict) -> list[str]:
+    """'cell (field released -> submitted)' for each released cell whose grading fields differ."""
+    changed = []
+    for grade_id in sorted(set(released) & set(submitted)):
+        before, after = released[grade_id].metadata["nbgrader"], submitted[grade_id].metadata["nbgrader"]
+        fields = [f"{name} {before.get(name)!r} -> {after.get(name)!r}" for name in GRADING_FIELDS
+                  if before.get(name) != after.get(name)]
+        if fields:
+            changed.append(f"{grade_id} ({', '.join(fields)})")
+    return changed
+
+
 def read_notebook(content: bytes):
     """The notebook in ``content``, or ValueError saying in words why it is not one."""
     try:
@@ -73,13 +89,18 @@ def inspect_submission(content: bytes, release, assignment: str) -> Inspection:
     deleted = graded - set(known)
     if deleted:
         return Inspection(f"graded cells deleted: {_names(deleted)}")
+    cells = {c.metadata["nbgrader"]["grade_id"]: c for c in submitted.cells
+             if isinstance(c.get("metadata", {}).get("nbgrader"), dict)
+             and "grade_id" in c.metadata["nbgrader"]}
+    changed = _changed_metadata(released, cells)
+    if changed:
+        return Inspection(f"nbgrader metadata changed: {'; '.join(changed)}; nbgrader refuses such "
+                          "a notebook, so the student should resubmit their answers in the "
+                          "released notebook")
     notes = []
     exercises = {i for i, c in released.items() if c.metadata["nbgrader"].get("solution")}
     if exercises - set(known):
         notes.append(f"exercise cells deleted: {_names(exercises - set(known))}")
-    cells = {c.metadata["nbgrader"]["grade_id"]: c for c in submitted.cells
-             if isinstance(c.get("metadata", {}).get("nbgrader"), dict)
-             and "grade_id" in c.metadata["nbgrader"]}
     edited = {i for i, cell in released.items()
               if cell.metadata["nbgrader"].get("locked") and i in cells
               and (cells[i].source.strip() != cell.source.strip()

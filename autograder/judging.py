@@ -11,6 +11,7 @@ so no change the student's code made to its kernel can make a hidden test pass.
 import ast
 import hashlib
 import json
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -149,29 +150,53 @@ def _reports(outputs) -> tuple[dict, list[str]]:
     return found, problems
 
 
-def judge(outputs, verdicts: list[Verdict], failed_already: bool) -> list[str]:
-    """Messages of the verdicts that fail on the reports among ``outputs`` (empty: all pass).
+def judge_verdicts(outputs, verdicts: list[Verdict], failed_already: bool) -> list[tuple]:
+    """(verdict key or None, message) of each failure on the reports among ``outputs``.
 
     A missing report counts as a failure unless the cell has already failed (its error then
-    says why the hidden test did not get that far).
+    says why the hidden test did not get that far). The key is None for a problem that
+    belongs to no one verdict (a malformed or repeated report).
     """
-    found, failures = _reports(outputs)
+    found, problems = _reports(outputs)
+    failures = [(None, problem) for problem in problems]
     for verdict in verdicts:
         if verdict.key not in found:
             if not failed_already:
-                failures.append("a hidden test did not finish: its result never reached the grader")
+                failures.append((verdict.key, "a hidden test did not finish: its result never "
+                                              "reached the grader"))
             continue
         try:
             verdict.run(found[verdict.key])
         except checks.CheckFailed as failure:
-            failures.append(str(failure))
+            failures.append((verdict.key, str(failure)))
         except Exception as error:  # the verdict's own code, on whatever came back
-            failures.append(f"a hidden test could not use what your code returned "
-                            f"({type(error).__name__}: {error})")
+            failures.append((verdict.key, f"a hidden test could not use what your code returned "
+                                          f"({type(error).__name__}: {error})"))
     return failures
 
 
-def failure_output(message: str):
-    """The error output that makes nbgrader score a test cell 0, with the verdict's message."""
-    return nbformat.v4.new_output("error", ename="CheckFailed", evalue=message,
-                                  traceback=[f"CheckFailed: {message}"])
+def judge(outputs, verdicts: list[Verdict], failed_already: bool) -> list[str]:
+    """Messages of the verdicts that fail on the reports among ``outputs`` (empty: all pass)."""
+    return [message for _, message in judge_verdicts(outputs, verdicts, failed_already)]
+
+
+HIDDEN_FAILURE = "HiddenCheckFailed"  # the ename of a failed verdict in the graded notebook
+
+
+def failure_output(message: str, key: str | None = None):
+    """The error output that makes nbgrader score a test cell 0, with the verdict's message.
+
+    The instructor's copy (the course's graded notebook) keeps the message; feedback shows
+    only which check failed (:func:`public_failure`), since the message may hold the hidden
+    test's expected value.
+    """
+    label = f"{HIDDEN_FAILURE} ({key})" if key else HIDDEN_FAILURE
+    return nbformat.v4.new_output("error", ename=HIDDEN_FAILURE, evalue=message,
+                                  traceback=[f"{label}: {message}"])
+
+
+def public_failure(output) -> str:
+    """What feedback says of a failed verdict: which hidden check of the cell, never why."""
+    match = re.match(rf"{HIDDEN_FAILURE} \(.*:(\d+)\):", (output.get("traceback") or [""])[0])
+    return (f"hidden check {match[1]} of this cell failed" if match
+            else "a hidden check of this cell failed")

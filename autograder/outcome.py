@@ -1,8 +1,17 @@
 """Turn what nbgrader did with one submission into a status, a reason and notes, in words."""
 import json
+import re
 from pathlib import Path
 
+from autograder.limits import Limits
+from autograder.safe_files import UnsafeFile, read_regular
+from autograder.status import GRADED, NOT_GRADED
+
+MAX_GRADED_NOTEBOOK_BYTES = 50 * 1000 ** 2  # the largest graded notebook the grader reads back
+
 TIMEOUT_ENAME = "CellTimeoutError"
+EXCEPTION_LINE = re.compile(r"^(\w+\.)*\w*(Error|Exception): \S")  # "ValueError: why", as Python prints it
+LOG_PREFIX = re.compile(r"^\[[^\]]*\]\s*")  # "[AutogradeApp | ERROR] " of nbgrader's log lines
 KERNEL_DIED = ("DeadKernelError", "Kernel died")
 
 
@@ -15,11 +24,11 @@ def _text(output: dict) -> str:
     return "".join(text) if isinstance(text, list) else text
 
 
-def notes_from_notebook(path: Path, cell_timeout: int) -> list[str]:
+def notes_from_notebook(path: Path, limits: Limits) -> list[str]:
     """Facts about a graded notebook: cells stopped at the time limit, outputs cut, exits."""
     try:
-        notebook = json.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+        notebook = json.loads(read_regular(path, MAX_GRADED_NOTEBOOK_BYTES, "the graded notebook"))
+    except (UnsafeFile, ValueError):
         return []
     stopped, exited, cut, memory = [], [], [], []
     for index, cell in enumerate(notebook.get("cells", [])):
@@ -34,7 +43,8 @@ def notes_from_notebook(path: Path, cell_timeout: int) -> list[str]:
                 cut.append(_cell_name(cell, index))
     notes = []
     if stopped:
-        notes.append(f"stopped at the {cell_timeout} s time limit: {', '.join(stopped)}")
+        notes.append(f"stopped at the {limits.cell_seconds} s time limit (CPU time; "
+                     f"{limits.cell_wall_seconds} s of waiting): {', '.join(stopped)}")
     if exited:
         notes.append(f"called sys.exit(), which stops only that cell: {', '.join(exited)}")
     if memory:
@@ -54,8 +64,11 @@ def reason_of_failure(error: str, log: str) -> str:
     if "CellTimeoutError" in text or "Timeout waiting for" in text:
         return ("timed out: a cell kept running after its time limit and ignored the interrupt "
                 "(e.g. a loop that catches KeyboardInterrupt), so grading stopped")
-    lines = [line.strip() for line in (error or log).strip().splitlines() if line.strip()]
-    return f"nbgrader failed: {lines[-1]}" if lines else "nbgrader failed without saying why"
+    lines = [LOG_PREFIX.sub("", line).strip() for line in text.strip().splitlines() if line.strip()]
+    causes = [line for line in lines if EXCEPTION_LINE.match(line)]
+    lines = [line for line in lines if "see the above traceback" not in line.lower()]
+    cause = causes[-1] if causes else (lines[-1] if lines else "")
+    return f"nbgrader failed: {cause}" if cause else "nbgrader failed without saying why"
 
 
 def _size(size: int) -> str:
@@ -72,19 +85,27 @@ def out_of_memory_reason(memory_limit: int) -> str:
             f"{_size(memory_limit)} limit together, and were stopped")
 
 
-def outcome_of(step, graded_notebook: Path, cell_timeout: int, kernels=()) -> dict:
+def over_cpu_reason(limits: Limits) -> str:
+    """Why a submission stopped at its CPU-time limit in all was not graded."""
+    return (f"timed out: the notebook used more than {limits.submission_seconds} s of CPU time "
+            "in all (its limit), so grading stopped")
+
+
+def outcome_of(step, graded_notebook: Path, limits: Limits, kernels=()) -> dict:
     """status, reason and extra notes of one nbgrader autograde step.
 
     ``kernels`` are the ``autograder.sandbox.KernelReport`` of the kernels the step ran: one
-    that went over its memory limit was stopped with everything it started, so the submission
-    was not graded, whatever nbgrader made of the rest.
+    that went over its memory or CPU-time limit was stopped with everything it started, so the
+    submission was not graded, whatever nbgrader made of the rest.
     """
-    over = [kernel for kernel in kernels if kernel.out_of_memory]
-    if over:
-        return {"status": "could not be graded", "reason": out_of_memory_reason(over[0].memory_limit),
+    if any(kernel.out_of_memory for kernel in kernels):
+        over = next(kernel for kernel in kernels if kernel.out_of_memory)
+        return {"status": NOT_GRADED, "reason": out_of_memory_reason(over.memory_limit),
                 "extra_notes": []}
+    if any(kernel.over_cpu for kernel in kernels):
+        return {"status": NOT_GRADED, "reason": over_cpu_reason(limits), "extra_notes": []}
     if not step.success:
-        return {"status": "could not be graded", "reason": reason_of_failure(step.error, step.log),
+        return {"status": NOT_GRADED, "reason": reason_of_failure(step.error, step.log),
                 "extra_notes": []}
-    return {"status": "graded", "reason": "",
-            "extra_notes": notes_from_notebook(graded_notebook, cell_timeout)}
+    return {"status": GRADED, "reason": "",
+            "extra_notes": notes_from_notebook(graded_notebook, limits)}

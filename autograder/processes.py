@@ -6,6 +6,7 @@ its worker is killed), every process whose environment carries the job's value i
 nothing a submission started outlives its grading. (A process that rewrites its own
 environment escapes this; confining student code is the job of a kernel sandbox.)
 """
+import ctypes
 import os
 import signal
 from pathlib import Path
@@ -42,3 +43,15 @@ def kill_marked(prefix: str) -> list[int]:
         except OSError:
             pass
     return killed
+
+
+def die_with_parent() -> None:
+    """Ask Linux to SIGKILL this process when its parent dies (kill -9 included).
+
+    A change of user clears this setting: call it again after one.
+    """
+    PR_SET_PDEATHSIG = 1
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+    except (OSError, AttributeError):
+        pass

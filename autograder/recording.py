@@ -11,7 +11,6 @@ handful of SQL statements on nbgrader's own tables, rather than an ORM walk that
 cell again. A submission graded before keeps its rows, so manual scores and comments that an
 instructor added in formgrader survive a re-grade, as with ``nbgrader autograde``.
 """
-import shutil
 from contextlib import contextmanager
 from dataclasses import dataclass
 from datetime import datetime, timezone
@@ -21,6 +20,8 @@ from nbgrader import utils
 from nbgrader.api import Comment, Grade, Student, SubmittedAssignment, SubmittedNotebook, new_uuid
 from sqlalchemy import delete, insert, select, update
 
+from autograder import safe_files
+from autograder.outcome import MAX_GRADED_NOTEBOOK_BYTES
 from autograder import status as statuses
 
 SUBMISSIONS, NOTEBOOKS = SubmittedAssignment.__table__, SubmittedNotebook.__table__
@@ -48,17 +49,6 @@ def _layout(gradebook, assignment: str) -> tuple[str, dict]:
     return found.id, notebooks
 
 
-def _replace_dir(source: Path, target: Path) -> None:
-    """Put a copy of ``source`` at ``target``, replacing what was there, never half of it."""
-    staging = target.with_name(f".{target.name}.incoming")
-    if staging.exists():
-        shutil.rmtree(staging)
-    shutil.copytree(source, staging)
-    if target.exists():
-        shutil.rmtree(target)
-    staging.rename(target)
-
-
 class Recorder:
     """Stores workers' results for one assignment in ``course``'s gradebook, one transaction each."""
 
@@ -73,12 +63,12 @@ class Recorder:
     def record(self, result: dict, fingerprint: str) -> None:
         """Store a worker's result (graded or not) for one student, in one transaction."""
         student = result["student"]
-        graded = result["status"] == statuses.GRADED
         autograded = self.course.root / "autograded" / student / self.assignment
-        if graded:
-            _replace_dir(Path(result["autograded"]), autograded)
-        elif autograded.exists():
-            shutil.rmtree(autograded)  # no stale graded notebook, so no feedback for it either
+        if result["status"] == statuses.GRADED:
+            result = self._keep_graded_notebook(result, autograded)
+        graded = result["status"] == statuses.GRADED
+        if not graded:
+            safe_files.remove(autograded)  # no stale graded notebook, so no feedback for it either
         try:
             self._add_student(student)
             submission = self._submission_id(student)
@@ -94,6 +84,19 @@ class Recorder:
             self.session.rollback()
             self.students = set(self.session.execute(select(STUDENTS.c.id)).scalars())
             raise
+
+    @staticmethod
+    def _keep_graded_notebook(result: dict, autograded: Path) -> dict:
+        """Copy the graded notebook (only it: a regular file, read without following a link,
+        within the size limit) into the course; a result that says why if it cannot be."""
+        path = Path(result["graded_notebook"])
+        try:
+            content = safe_files.read_regular(path, MAX_GRADED_NOTEBOOK_BYTES, "the graded notebook")
+        except safe_files.UnsafeFile as error:
+            return {**result, "status": statuses.NOT_GRADED, "grades": {},
+                    "reason": f"the graded notebook could not be kept: {error}"}
+        safe_files.replace_folder_with_file(autograded, path.name, content)
+        return result
 
     def _add_student(self, student: str) -> None:
         if student not in self.students:

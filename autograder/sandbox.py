@@ -24,22 +24,29 @@ There is no network: the kernel talks to nbgrader over ZeroMQ's ``ipc`` transpor
 in the connection folder). When the kernel ends or its parent dies, its pid namespace ends, and
 with it every process the student's code started.
 """
+import asyncio
 import json
 import os
 import shutil
+import subprocess
 import sys
 import tempfile
 from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
 
+import nbformat
 from jupyter_client.kernelspec import KernelSpecManager
 from jupyter_client.manager import AsyncKernelManager
 from nbgrader.preprocessors import Execute
-from traitlets import Integer, Unicode, default
+from traitlets import Unicode, default
 
 from autograder import cgroups
-from autograder.sandbox_launcher import DEFAULT_MEMORY_LIMIT, SandboxError, check_available
+from autograder.limits import Limits
+from autograder.outcome import TIMEOUT_ENAME
+from autograder.sandbox_launcher import (BWRAP, DEFAULT_MEMORY_LIMIT, NOBODY, SandboxError,
+                                         as_user_args, bwrap_environment, capability_args,
+                                         check_available, namespace_args)
 
 KERNEL_NAME = "rl-course-sandbox"
 __all__ = ["DEFAULT_MEMORY_LIMIT", "KERNEL_NAME", "KernelReport", "SandboxError",
@@ -49,18 +56,21 @@ __all__ = ["DEFAULT_MEMORY_LIMIT", "KERNEL_NAME", "KernelReport", "SandboxError"
 
 @dataclass(frozen=True)
 class KernelReport:
-    """How one kernel ended, as far as memory goes."""
+    """How one kernel ended, as far as memory and CPU time go."""
 
     name: str  # of its private folder and of its cgroup
     memory_limit: int  # bytes
     peak_memory: int | None  # bytes the cgroup held at most; None without a cgroup
     out_of_memory: bool  # the cgroup went over the limit, and all its processes were stopped
+    cpu_seconds: float | None = None  # CPU time the kernel and all it started used
+    over_cpu: bool = False  # stopped at the submission's CPU-time limit
 
 
 # Reports of the kernels this process ended, oldest first; a worker runs one kernel at a time
 # and takes them after each submission, so only the last few matter.
 _reports = deque(maxlen=16)
 _cgroups_unusable = False  # set (and said on stderr) on the first failure to make a cgroup
+_kernel_uid = ...  # the user kernels run as: found once per process by kernel_uid()
 
 
 def take_kernel_reports() -> list[KernelReport]:
@@ -80,20 +90,23 @@ def _gib(size: int) -> str:
     return f"{size / 1024 ** 3:.2f} GiB"
 
 
-def _new_cgroup(name: str, memory_limit: int) -> cgroups.KernelCgroup | None:
-    """A cgroup for the kernel ``name`` with ``memory_limit`` bytes, stopped as a whole when it
-    goes over; None when this machine has none to give (said once per process)."""
+def _new_cgroup(name: str, limits: Limits) -> cgroups.KernelCgroup | None:
+    """A cgroup for the kernel ``name`` held to ``limits`` (memory, tasks, CPU time in all),
+    stopped as a whole when it goes over; None when this machine has none to give (said once
+    per process)."""
     global _cgroups_unusable
     if _cgroups_unusable:
         return None
     try:
-        group = cgroups.KernelCgroup.create(name, memory_limit)
+        group = cgroups.KernelCgroup.create(name, limits.memory_bytes, limits.tasks)
     except cgroups.CgroupError as error:
         _cgroups_unusable = True
         _log(f"kernels run without a cgroup, so the memory limit holds for each process alone "
-             f"(RLIMIT_AS), not for a kernel and the processes it starts together: {error}")
+             f"(RLIMIT_AS), not for a kernel and the processes it starts together, and time "
+             f"limits count wall-clock time: {error}")
         return None
     group.stop_on_oom()
+    group.stop_on_cpu(limits.submission_seconds)
     return group
 
 
@@ -101,7 +114,7 @@ def _end_cgroup(group: cgroups.KernelCgroup) -> KernelReport:
     """Remove a kernel's cgroup (killing what is left in it); how the kernel did."""
     try:
         report = KernelReport(group.name, group.memory_limit, group.peak_memory(),
-                              group.oom_kills() > 0)
+                              group.oom_kills() > 0, group.cpu_seconds(), group.over_cpu)
     except OSError as error:
         _log(f"cannot read the cgroup of kernel {group.name}: {error}")
         report = KernelReport(group.name, group.memory_limit, None, False)
@@ -115,6 +128,30 @@ def _end_cgroup(group: cgroups.KernelCgroup) -> KernelReport:
              f"({_gib(report.memory_limit)} together; peak {_gib(report.peak_memory or 0)}) "
              "and were stopped")
     return report
+
+
+def kernel_uid() -> int | None:
+    """The unprivileged user a kernel runs as, or None to keep the grader's own user.
+
+    A grader running as root hands the kernel to ``nobody`` (bubblewrap sets the sandbox up
+    as root, then ``setpriv`` changes the kernel's user), if that works here; otherwise the
+    kernel keeps root's uid, inside a user namespace without capabilities, and the process says
+    so once. A grader that is not root runs kernels as itself.
+    """
+    global _kernel_uid
+    if _kernel_uid is ...:
+        _kernel_uid = None
+        if os.geteuid() == 0:
+            probe = subprocess.run(
+                [BWRAP, *namespace_args(NOBODY), *capability_args(NOBODY), "--ro-bind", "/", "/",
+                 *as_user_args(NOBODY), "true"],
+                env=bwrap_environment(), capture_output=True, text=True, timeout=60)
+            if probe.returncode == 0:
+                _kernel_uid = NOBODY
+            else:
+                _log("kernels run as root inside their namespaces (no capabilities): they "
+                     f"cannot be made the user nobody here ({probe.stderr.strip()})")
+    return _kernel_uid
 
 
 def sweep_stale_kernels() -> None:
@@ -172,10 +209,24 @@ class SandboxKernelManager(AsyncKernelManager):
     shut down, and the kernel's :class:`KernelReport` is kept for :func:`take_kernel_reports`.
     """
 
-    memory_limit = Integer(DEFAULT_MEMORY_LIMIT, config=True,
-                           help="Bytes of memory the kernel and the processes it starts may use "
-                                "together (its cgroup), and of address space each of them may use.")
+    limits_json = Unicode(Limits().to_json(), config=True,
+                          help="The grading limits (autograder.limits.Limits, as JSON).")
     kernels_dir = Unicode("", config=True, help="Folder holding the rl-course-sandbox kernelspec.")
+
+    @property
+    def limits(self) -> Limits:
+        return Limits.from_json(self.limits_json)
+
+    @property
+    def memory_limit(self) -> int:
+        """Bytes of memory the kernel and the processes it starts may use together (its
+        cgroup), and of address space each of them may use."""
+        return self.limits.memory_bytes
+
+    @property
+    def cgroup(self) -> cgroups.KernelCgroup | None:
+        """The running kernel's cgroup (None without one)."""
+        return self._cgroup
 
     def __init__(self, **kwargs):
         kwargs["kernel_name"] = KERNEL_NAME
@@ -197,14 +248,21 @@ class SandboxKernelManager(AsyncKernelManager):
             self._private_dir = tempfile.mkdtemp(prefix=f"{cgroups.NAME_PREFIX}{os.getpid()}-")
             self.connection_file = os.path.join(self._private_dir, "connection.json")
             self.ip = os.path.join(self._private_dir, "socket")
-            self._cgroup = _new_cgroup(Path(self._private_dir).name, self.memory_limit)
-        return await super()._async_pre_start_kernel(**kw)
+            self._cgroup = _new_cgroup(Path(self._private_dir).name, self.limits)
+        started = await super()._async_pre_start_kernel(**kw)
+        uid = kernel_uid()
+        if uid is not None:  # the kernel's own folder and connection file are its to read
+            for path in (self._private_dir, self.connection_file):
+                os.chown(path, uid, uid)
+        return started
 
     def format_kernel_cmd(self, extra_arguments=None) -> list[str]:
         command = super().format_kernel_cmd(extra_arguments)
         command = [part.replace("{memory_limit}", str(self.memory_limit)) for part in command]
         for folder in self._cgroup.folders if self._cgroup is not None else ():
             command += ["--cgroup", str(folder)]
+        if kernel_uid() is not None:
+            command += ["--uid", str(kernel_uid())]
         return command
 
     async def _async_cleanup_resources(self, restart: bool = False) -> None:
@@ -227,8 +285,18 @@ class SandboxKernelManager(AsyncKernelManager):
         return report
 
 
+def cpu_timeout_output(seconds: int):
+    """The error output of a cell stopped at its CPU-time limit (the ename nbgrader uses)."""
+    text = (f"the cell used more than {seconds} s of CPU time (its limit), so it was stopped")
+    return nbformat.v4.new_output("error", ename=TIMEOUT_ENAME, evalue=text,
+                                  traceback=[f"{TIMEOUT_ENAME}: {text}"])
+
+
 class SandboxedExecute(Execute):
-    """nbgrader's ``Execute``, with every kernel started by :class:`SandboxKernelManager`.
+    """nbgrader's ``Execute``, with every kernel started by :class:`SandboxKernelManager`, and
+    each cell held to a CPU-time limit (``Limits.cell_seconds``, counted on the kernel's
+    cgroup): past it the kernel is interrupted and the cell ends with a timeout error, as at
+    nbclient's own (wall-clock) timeout, which stays as the ceiling.
 
     nbgrader's ``Execute`` passes its kernel manager class as an argument, which overrides
     ``Execute.kernel_manager_class`` in the configuration: this subclass is the hook instead.
@@ -238,3 +306,32 @@ class SandboxedExecute(Execute):
         kwargs["kernel_manager_class"] = SandboxKernelManager
         kwargs["kernel_name"] = KERNEL_NAME
         super().__init__(*args, **kwargs)
+
+    async def async_execute_cell(self, cell, cell_index, execution_count=None, store_history=True):
+        group = getattr(self.km, "cgroup", None)
+        if cell.cell_type != "code" or group is None or group.cpu_seconds() is None:
+            return await super().async_execute_cell(cell, cell_index, execution_count, store_history)
+        limit = self.km.limits.cell_seconds
+        stopped = asyncio.Event()
+        watchdog = asyncio.ensure_future(self._stop_at_cpu_limit(group, limit, stopped))
+        try:
+            return await super().async_execute_cell(cell, cell_index, execution_count, store_history)
+        finally:
+            watchdog.cancel()
+            if stopped.is_set():  # the kernel's KeyboardInterrupt becomes the timeout it is
+                cell.outputs = [o for o in cell.outputs if not (
+                    o.output_type == "error" and o.ename == "KeyboardInterrupt")]
+                cell.outputs.append(cpu_timeout_output(limit))
+
+    async def _stop_at_cpu_limit(self, group, limit: int, stopped: asyncio.Event) -> None:
+        """Interrupt the kernel once the running cell has used ``limit`` s of CPU time."""
+        start = group.cpu_seconds()
+        while True:
+            await asyncio.sleep(cgroups.POLL_SECONDS)
+            used = group.cpu_seconds()
+            if used is None:
+                return
+            if used - start >= limit:
+                stopped.set()
+                await self.km.interrupt_kernel()
+                return

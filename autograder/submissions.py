@@ -7,11 +7,14 @@ Two layouts are understood:
 Either way each student's notebook lands in ``submitted/<student>/<assignment>/<name>.ipynb``
 under the name of the assignment's source notebook, which nbgrader requires.
 """
+import io
 import re
-import shutil
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
+
+from autograder.limits import Limits
+from autograder.safe_files import UnsafeFile, read_member, read_regular, replace_folder_with_file
 
 STUDENT_ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
 
@@ -24,13 +27,14 @@ class Collected:
     problems: dict
 
 
-def _notebook_from_zip(path: Path) -> bytes:
+def _notebook_from_zip(path: Path, max_bytes: int) -> bytes:
+    """The one notebook in the zip file ``path``, unpacked to at most ``max_bytes``."""
     with zipfile.ZipFile(path) as archive:
         notebooks = [n for n in archive.namelist()
                      if n.endswith(".ipynb") and "__MACOSX" not in n and ".ipynb_checkpoints" not in n]
         if len(notebooks) != 1:
             raise ValueError(f"the zip file holds {len(notebooks)} notebooks, expected exactly one")
-        return archive.read(notebooks[0])
+        return read_member(archive, notebooks[0], max_bytes, f"the notebook {notebooks[0]}")
 
 
 def _found(folder: Path, assignment: str) -> dict[str, Path]:
@@ -41,19 +45,24 @@ def _found(folder: Path, assignment: str) -> dict[str, Path]:
         if notebooks:
             found[student_dir.name] = notebooks[0]
     for path in sorted(folder.iterdir()):
-        if path.is_file() and path.suffix in (".ipynb", ".zip"):
-            found.setdefault(path.stem, path)
+        if path.suffix in (".ipynb", ".zip") and not path.is_dir():
+            found.setdefault(path.stem, path)  # a link or a pipe is refused when read
     return found
 
 
-def collect(folder, course_root, assignment: str, notebook_name: str) -> Collected:
+def collect(folder, course_root, assignment: str, notebook_name: str,
+            max_bytes: int = Limits().notebook_bytes) -> Collected:
     """Copy every submission in ``folder`` into ``course_root/submitted``.
+
+    A file is read only if it is a regular file (no link followed) of at most ``max_bytes``
+    (a zip's notebook: unpacked); anything else is that student's problem, said in words.
 
     Args:
         folder: the submissions, in either layout.
         course_root: the course directory.
         assignment: the assignment's name.
         notebook_name: file name of the assignment's source notebook (``<assignment>.ipynb``).
+        max_bytes: the largest notebook accepted.
     """
     folder = Path(folder)
     if not folder.is_dir():
@@ -64,14 +73,18 @@ def collect(folder, course_root, assignment: str, notebook_name: str) -> Collect
             problems[student] = "the student id may hold only letters, digits, '.', '_' and '-'"
             continue
         try:
-            content = _notebook_from_zip(path) if path.suffix == ".zip" else path.read_bytes()
-        except (OSError, zipfile.BadZipFile, ValueError) as error:
+            if path.suffix == ".zip":
+                content = _notebook_from_zip(io.BytesIO(read_regular(path, max_bytes, path.name)),
+                                             max_bytes)
+            else:
+                content = read_regular(path, max_bytes, path.name)
+        except UnsafeFile as error:
+            problems[student] = f"could not read the submission: {error}"
+            continue
+        except (OSError, zipfile.BadZipFile, zipfile.LargeZipFile, ValueError) as error:
             problems[student] = f"could not read {path.name}: {error}"
             continue
         target = Path(course_root) / "submitted" / student / assignment
-        if target.exists():
-            shutil.rmtree(target)
-        target.mkdir(parents=True)
-        (target / notebook_name).write_bytes(content)
+        replace_folder_with_file(target, notebook_name, content)
         students.append(student)
     return Collected(students, problems)

@@ -1,7 +1,7 @@
 """A grading worker: one process that autogrades submissions one at a time, in its own scratch
 course directory, and reports each result as one JSON line.
 
-    python -m autograder.worker COURSE_ROOT SCRATCH ASSIGNMENT CELL_TIMEOUT JOB_PREFIX
+    python -m autograder.worker COURSE_ROOT SCRATCH ASSIGNMENT LIMITS_JSON JOB_PREFIX
 
 It reads student ids, one per line, on stdin. The scratch directory is a course of its own (a
 copy of the sources, its own sqlite gradebook, made once with ``generate_assignment``), so
@@ -18,11 +18,9 @@ per submission, the file only matters while the worker lives, and SQLite keeps i
 when the process is killed; only an operating-system crash could corrupt it, and the class's
 gradebook, which the coordinator writes, keeps full durability.
 """
-import ctypes
 import json
 import os
 import shutil
-import signal
 import sqlite3
 import sys
 import time
@@ -32,13 +30,8 @@ from pathlib import Path
 from sqlalchemy import event
 from sqlalchemy.engine import Engine
 
-
-def _die_with_parent() -> None:
-    """Ask Linux to SIGKILL this worker when the coordinator dies (kill -9 included)."""
-    try:
-        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
-        pass
+from autograder.limits import Limits
+from autograder.processes import die_with_parent
 
 
 def _unsynced_sqlite(connection, _record) -> None:
@@ -52,19 +45,19 @@ def _unsynced_sqlite(connection, _record) -> None:
 class Worker:
     """Grades submissions of ``assignment`` from ``course_root/submitted`` in ``scratch``."""
 
-    def __init__(self, course_root: Path, scratch: Path, assignment: str, cell_timeout: int,
+    def __init__(self, course_root: Path, scratch: Path, assignment: str, limits: Limits,
                  job_prefix: str):
-        from autograder.course import Course, configured_memory_limit, verdicts_dir
+        from autograder.course import Course, verdicts_dir
         import nbformat
         self.source_root, self.assignment, self.job_prefix = course_root, assignment, job_prefix
         ready = scratch / "ready"
         if not ready.exists():
             if scratch.exists():
                 shutil.rmtree(scratch)
-            Course.create(scratch, notebooks=course_root / "source",
-                          memory_limit=configured_memory_limit(course_root),
+            Course.create(scratch, notebooks=course_root / "source", limits=limits,
                           verdicts=verdicts_dir(course_root))
-        self.course = Course(scratch, cell_timeout=cell_timeout)
+        self.course = Course(scratch, limits=limits)
+        self.max_notebook_bytes = limits.notebook_bytes
         self.notebook = self.course.notebook_name(assignment)
         if not ready.exists():
             self.course.release(assignment)
@@ -82,15 +75,14 @@ class Worker:
         """Inspect, then autograde, one student's submission; the result as plain data."""
         from autograder.inspection import inspect_submission
         from autograder.outcome import outcome_of
+        from autograder.safe_files import read_regular, replace_folder_with_file
         from autograder.sandbox import take_kernel_reports
         start = time.monotonic()
-        source = self.source_root / "submitted" / student / self.assignment
+        source = self.source_root / "submitted" / student / self.assignment / self.notebook
+        content = read_regular(source, self.max_notebook_bytes, "the submitted notebook")
         target = self.course.root / "submitted" / student / self.assignment
-        if target.exists():
-            shutil.rmtree(target)
-        shutil.copytree(source, target)
-        inspection = inspect_submission((target / self.notebook).read_bytes(), self.release,
-                                        self.assignment)
+        replace_folder_with_file(target, self.notebook, content)
+        inspection = inspect_submission(content, self.release, self.assignment)
         result = {"student": student, "notes": inspection.notes, "grades": {}}
         if inspection.problem:
             return {**result, "status": "could not be graded", "reason": inspection.problem,
@@ -100,26 +92,20 @@ class Worker:
         os.environ["RL_COURSE_GRADING_JOB"] = job
         take_kernel_reports()  # forget kernels of earlier submissions
         try:
-            step = self._autograde(student)
+            step = self.course.autograde(self.assignment, student, self.api)
         finally:
             from autograder.processes import kill_marked
             kill_marked(job)
             os.environ.pop("RL_COURSE_GRADING_JOB", None)
         graded_dir = self.course.root / "autograded" / student / self.assignment
-        result.update(outcome_of(step, graded_dir / self.notebook, self.course.cell_timeout,
+        result.update(outcome_of(step, graded_dir / self.notebook, self.course.limits,
                                  take_kernel_reports()))
         result["notes"] = inspection.notes + result.pop("extra_notes", [])
         if result["status"] == "graded":
             result["grades"] = self._grades(student)
-            result["autograded"] = str(graded_dir)
+            result["graded_notebook"] = str(graded_dir / self.notebook)
         result["seconds"] = time.monotonic() - start
         return result
-
-    def _autograde(self, student: str):
-        """nbgrader's autograde of one collected submission; its errors come back as data."""
-        from autograder.course import StepResult
-        result = self.api.autograde(self.assignment, student, force=True, create=True)
-        return StepResult(bool(result["success"]), result.get("error") or "", result.get("log") or "")
 
     def _grades(self, student: str) -> dict:
         """What nbgrader recorded in the scratch gradebook for this submission."""
@@ -137,16 +123,17 @@ class Worker:
 
 
 def main(argv) -> int:
-    _die_with_parent()
+    die_with_parent()
     event.listen(Engine, "connect", _unsynced_sqlite)
     out = os.fdopen(os.dup(1), "w", encoding="utf-8")  # results only; everything else to stderr
     os.dup2(2, 1)
     sys.stdout = sys.stderr
-    course_root, scratch, assignment, cell_timeout, job_prefix = argv
+    course_root, scratch, assignment, limits, job_prefix = argv
     try:
         from autograder.sandbox import sweep_stale_kernels
         sweep_stale_kernels()
-        worker = Worker(Path(course_root), Path(scratch), assignment, int(cell_timeout), job_prefix)
+        worker = Worker(Path(course_root), Path(scratch), assignment, Limits.from_json(limits),
+                        job_prefix)
     except Exception as error:  # reported to the coordinator, which stops with the message
         out.write(json.dumps({"ready": False, "error": f"{type(error).__name__}: {error}"}) + "\n")
         out.flush()

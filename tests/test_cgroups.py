@@ -15,6 +15,7 @@ from pathlib import Path
 import pytest
 
 from autograder import cgroups, sandbox
+from autograder.limits import Limits
 
 LIMIT = 64 * 1024 ** 2  # bytes: small, so that going over it costs little
 CHILD_MARKER = "rl-course-cgroup-test-child"
@@ -129,8 +130,8 @@ def test_without_cgroups_kernels_get_none_and_the_log_says_so_once(tmp_path, mon
     (tmp_path / "cgroup").write_text("0::/\n")
     monkeypatch.setattr(cgroups, "PROC_SELF", tmp_path)
     monkeypatch.setattr(sandbox, "_cgroups_unusable", False)
-    assert sandbox._new_cgroup(_name(), LIMIT) is None
-    assert sandbox._new_cgroup(_name(), LIMIT) is None
+    assert sandbox._new_cgroup(_name(), Limits(memory_bytes=LIMIT)) is None
+    assert sandbox._new_cgroup(_name(), Limits(memory_bytes=LIMIT)) is None
     log = capsys.readouterr().err.splitlines()
     assert len(log) == 1 and "kernels run without a cgroup" in log[0], log
     assert "RLIMIT_AS" in log[0] and "no memory cgroup to use" in log[0]

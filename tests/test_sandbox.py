@@ -20,7 +20,8 @@ from jupyter_core.paths import jupyter_runtime_dir
 
 import autograder
 from autograder import cgroups, class_grading, cli
-from autograder.course import MEMORY_LIMIT, Course, StepResult, configured_memory_limit
+from autograder.course import Course, StepResult, configured_limits
+from autograder.limits import Limits
 from autograder.notebooks import path_of
 from autograder.outcome import out_of_memory_reason, outcome_of
 from autograder.sandbox import KernelReport
@@ -47,6 +48,7 @@ THREE_GIB = ("import subprocess, sys\n"
              f"_block = b'x' * 1024 ** 3; time.sleep(30)\", {OOM_CHILD!r}]) for _ in range(3)]\n"
              "[_child.wait() for _child in _children]")
 CGROUPS = cgroup_problem() is None
+MEMORY_LIMIT = Limits().memory_bytes
 
 
 def _answer(release, source, before=True):
@@ -223,10 +225,10 @@ def test_a_kernel_stopped_at_its_memory_limit_is_the_reason_whatever_nbgrader_sa
     died = StepResult(False, "DeadKernelError: Kernel died", "")
     over = KernelReport("rl-course-kernel-1-x", 1536 * 1024 ** 2, 1536 * 1024 ** 2, True)
     within = KernelReport("rl-course-kernel-1-y", 1536 * 1024 ** 2, 1024 ** 3, False)
-    assert outcome_of(died, tmp_path / "missing.ipynb", 60, [over])["reason"] == (
+    assert outcome_of(died, tmp_path / "missing.ipynb", Limits(), [over])["reason"] == (
         "ran out of memory: the kernel and the processes it started used more than the "
         "1.5 GiB limit together, and were stopped")
-    assert outcome_of(died, tmp_path / "missing.ipynb", 60, [within])["reason"].startswith("kernel died")
+    assert outcome_of(died, tmp_path / "missing.ipynb", Limits(), [within])["reason"].startswith("kernel died")
     assert out_of_memory_reason(512 * 1024 ** 2).endswith("than the 512 MiB limit together, and were stopped")
 
 
@@ -268,7 +270,8 @@ def test_writing_outside_the_submission_folder_fails_and_leaves_nothing(graded):
     assert not TMP_MARKER.exists()
     assert not (REPO / "solutions" / "evil.py").exists()
     assert not list(course.rglob("evil.txt")) and not list(course.parent.rglob("evil.txt"))
-    assert (course / "autograded" / "probes-writes" / NAME / "own.txt").read_text() == "mine"
+    # own.txt stays in the kernel's own folder, which the grader never reads back
+    assert [p.name for p in (course / "autograded" / "probes-writes" / NAME).iterdir()] == [f"{NAME}.ipynb"]
 
 
 def test_a_detached_process_without_the_job_marker_does_not_outlive_grading(graded):
@@ -278,9 +281,9 @@ def test_a_detached_process_without_the_job_marker_does_not_outlive_grading(grad
 
 def test_memory_limit_is_a_course_setting(tmp_path):
     assert cli.main(["setup", str(tmp_path / "course"), "--memory-limit", "1G"]) == 0
-    assert configured_memory_limit(tmp_path / "course") == 1024 ** 3
+    assert configured_limits(tmp_path / "course").memory_bytes == 1024 ** 3
     settings = Course(tmp_path / "course").settings()
-    assert settings["SandboxKernelManager"]["memory_limit"] == 1024 ** 3
+    assert Limits.from_json(settings["SandboxKernelManager"]["limits_json"]).memory_bytes == 1024 ** 3
     assert "autograder.sandbox.SandboxedExecute" in settings["Autograde"]["autograde_preprocessors"]
     assert (tmp_path / "course" / ".grading" / "kernels" / "rl-course-sandbox" / "kernel.json").is_file()
     assert MEMORY_LIMIT == 2 * 1024 ** 3
