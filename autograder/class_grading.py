@@ -47,6 +47,7 @@ from autograder.limits import Limits
 from autograder.processes import kill_marked
 from autograder.progress import Progress, summary_table
 from autograder.recording import recorder
+from autograder.results import Result, SummaryRow
 from autograder.sandbox import sweep_stale_kernels
 from autograder.safe_files import UnsafeFile, read_regular
 from autograder.submissions import STUDENT_ID, collect
@@ -118,13 +119,13 @@ class WorkerProcess:
         line = self.process.stdout.readline()
         return json.loads(line) if line else None
 
-    def grade(self, student: str, timeout: float) -> dict:
+    def grade(self, student: str, timeout: float) -> Result:
         """The worker's result for ``student``; a result that says why if it died or hung."""
         self.process.stdin.write(student + "\n")
         self.process.stdin.flush()
-        result = self._read(timeout)
-        if result is not None:
-            return result
+        reply = self._read(timeout)
+        if reply is not None:
+            return Result(**reply)
         alive = self.process.poll() is None
         self.kill()
         if alive:
@@ -134,8 +135,7 @@ class WorkerProcess:
         else:
             reason = (f"the grading process died (exit status {self.process.returncode}), "
                       "e.g. the notebook used up the memory")
-        return {"student": student, "status": statuses.NOT_GRADED, "reason": reason,
-                "notes": [], "grades": {}}
+        return Result.not_graded(student, reason)
 
     def kill(self) -> None:
         """End the worker and every process of its jobs (kernels, what student code started)."""
@@ -260,8 +260,8 @@ def _run_pool(course, assignment, todo: dict, workers: int, timeout: float, on_r
         kill_marked(prefix)
 
 
-def _summary_rows(writer, students) -> list[tuple]:
-    """(student, status, score, max score, reason or notes) of each student with a status."""
+def _summary_rows(writer, students) -> list[SummaryRow]:
+    """The summary row of each student with a status."""
     session, assignment = writer.session, writer.assignment
     known = statuses.read(session, assignment)
     max_score = writer.gradebook.find_assignment(assignment).max_score
@@ -269,7 +269,7 @@ def _summary_rows(writer, students) -> list[tuple]:
         sqlalchemy.select(SubmittedAssignment.student_id, SubmittedAssignment.score)
         .where(SubmittedAssignment.assignment_id == writer.assignment_id)).all())
     session.commit()
-    return [(student, row.status, scores.get(student), max_score, row.reason or row.notes)
+    return [SummaryRow(student, row.status, scores.get(student), max_score, row.reason or row.notes)
             for student in sorted(students) if (row := known.get((assignment, student)))]
 
 
@@ -298,7 +298,7 @@ def grade_class(course, assignment: str, folder, workers: int | None = None, for
                   + (verdicts_dir(course.root) / f"{assignment}.json").read_bytes())
         with recorder(course, assignment) as writer:
             report = _grade_collected(writer, collected, source, workers, force, stream)
-        report.rows += [(s, "not collected", None, None, why)
+        report.rows += [SummaryRow(s, statuses.NOT_COLLECTED, None, None, why)
                         for s, why in sorted(collected.problems.items()) if not STUDENT_ID.match(s)]
         report.elapsed = time.monotonic() - start
         return report
@@ -317,16 +317,14 @@ def _grade_collected(writer, collected, source: bytes, workers: int, force: bool
     progress = Progress(len(todo) + len(unreadable), min(workers, max(1, len(todo))), stream)
     report = ClassReport(skipped=skipped)
 
-    def on_result(result: dict, mark: str | None = None) -> None:
-        result = _record(writer, result, mark or todo[result["student"]])
-        ok = result["status"] == statuses.GRADED
-        report.graded += ok
-        report.failed += not ok
-        progress.update(result["student"], ok, result.get("reason") or result["status"])
+    def on_result(result: Result, mark: str | None = None) -> None:
+        result = _record(writer, result, mark or todo[result.student])
+        report.graded += result.graded
+        report.failed += not result.graded
+        progress.update(result.student, result.graded, result.reason or result.status)
 
     for student, why in sorted(unreadable.items()):
-        on_result({"student": student, "status": statuses.NOT_GRADED, "reason": why,
-                   "notes": [], "grades": {}}, grade_fingerprint(why.encode(), source, course.limits))
+        on_result(Result.not_graded(student, why), grade_fingerprint(why.encode(), source, course.limits))
     if todo:
         _run_pool(course, assignment, todo, min(workers, len(todo)),
                   course.limits.submission_wall_seconds, on_result)
@@ -335,19 +333,17 @@ def _grade_collected(writer, collected, source: bytes, workers: int, force: bool
     return report
 
 
-def _record(writer, result: dict, mark: str) -> dict:
+def _record(writer, result: Result, mark: str) -> Result:
     """Record ``result``; if that fails, record why instead, as that student's "could not be
     graded" row (and if even that fails, say so and go on: the next run grades them again)."""
     try:
-        writer.record(result, mark)
-        return result
+        return writer.record(result, mark)
     except Exception as error:  # noqa: BLE001  one student's problem must not stop the class
-        failed = {"student": result["student"], "status": statuses.NOT_GRADED, "notes": [],
-                  "grades": {}, "reason": f"internal error of the grader while recording the "
-                                          f"result: {type(error).__name__}: {error}"}
+        failed = Result.not_graded(result.student, f"internal error of the grader while recording "
+                                                   f"the result: {type(error).__name__}: {error}")
     try:
-        writer.record(failed, mark)
+        return writer.record(failed, mark)
     except Exception as error:  # noqa: BLE001
-        print(f"rl-course-grade: could not record {result['student']}: {error}", file=sys.stderr)
-        failed["reason"] += " (not recorded: graded again by the next run)"
-    return failed
+        print(f"rl-course-grade: could not record {result.student}: {error}", file=sys.stderr)
+        failed.reason += " (not recorded: graded again by the next run)"
+        return failed

@@ -21,6 +21,7 @@ from autograder.class_grading import grade_class
 from autograder.course import Course, CourseError, configured_limits
 from autograder.exporting import export_with_status
 from autograder.limits import Limits
+from autograder.status import GRADED
 
 DEFAULTS = Limits()
 
@@ -56,7 +57,7 @@ def _grade(args) -> int:
     report = grade_class(course, args.assignment, args.submissions, workers=args.workers,
                          force=args.force)
     print(report.table())
-    return 1 if report.failed or any(row[1] != "graded" for row in report.rows) else 0
+    return 1 if report.failed or any(row.status != GRADED for row in report.rows) else 0
 
 
 def _export(args) -> int:

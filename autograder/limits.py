@@ -41,6 +41,12 @@ class Limits:
         return self.cell_seconds * self.wall_factor
 
     @property
+    def iopub_wall_seconds(self) -> int:
+        """How long the outputs of a finished cell may take to arrive (100 MB of print on a
+        busy machine take a while); a kernel still busy after that ignored an interrupt."""
+        return max(1, self.cell_wall_seconds // 2)
+
+    @property
     def submission_wall_seconds(self) -> int:
         return self.submission_seconds * 2
 

@@ -1,11 +1,13 @@
-"""Turn what nbgrader did with one submission into a status, a reason and notes, in words."""
+"""Turn what nbgrader did with one submission into its ``Result``: a status, a reason and notes,
+in words."""
 import json
 import re
 from pathlib import Path
 
 from autograder.limits import Limits
 from autograder.safe_files import UnsafeFile, read_regular
-from autograder.status import GRADED, NOT_GRADED
+from autograder.results import Result
+from autograder.status import GRADED
 
 MAX_GRADED_NOTEBOOK_BYTES = 50 * 1000 ** 2  # the largest graded notebook the grader reads back
 
@@ -91,8 +93,9 @@ def over_cpu_reason(limits: Limits) -> str:
             "in all (its limit), so grading stopped")
 
 
-def outcome_of(step, graded_notebook: Path, limits: Limits, kernels=()) -> dict:
-    """status, reason and extra notes of one nbgrader autograde step.
+def outcome_of(student: str, step, graded_notebook: Path, limits: Limits, kernels=(),
+               notes=()) -> Result:
+    """The ``Result`` of one nbgrader autograde step, with the inspection's ``notes`` first.
 
     ``kernels`` are the ``autograder.sandbox.KernelReport`` of the kernels the step ran: one
     that went over its memory or CPU-time limit was stopped with everything it started, so the
@@ -100,12 +103,10 @@ def outcome_of(step, graded_notebook: Path, limits: Limits, kernels=()) -> dict:
     """
     if any(kernel.out_of_memory for kernel in kernels):
         over = next(kernel for kernel in kernels if kernel.out_of_memory)
-        return {"status": NOT_GRADED, "reason": out_of_memory_reason(over.memory_limit),
-                "extra_notes": []}
+        return Result.not_graded(student, out_of_memory_reason(over.memory_limit), notes)
     if any(kernel.over_cpu for kernel in kernels):
-        return {"status": NOT_GRADED, "reason": over_cpu_reason(limits), "extra_notes": []}
+        return Result.not_graded(student, over_cpu_reason(limits), notes)
     if not step.success:
-        return {"status": NOT_GRADED, "reason": reason_of_failure(step.error, step.log),
-                "extra_notes": []}
-    return {"status": GRADED, "reason": "",
-            "extra_notes": notes_from_notebook(graded_notebook, limits)}
+        return Result.not_graded(student, reason_of_failure(step.error, step.log), notes)
+    return Result(student, GRADED, notes=[*notes, *notes_from_notebook(graded_notebook, limits)],
+                  graded_notebook=str(graded_notebook))

@@ -53,10 +53,11 @@ class Progress:
             self.stream.flush()
 
 
-def summary_table(rows: list[tuple], elapsed: float, skipped: int) -> str:
-    """rows: (student, status, score, max_score, reason or notes) -> a plain-text table."""
+def summary_table(rows: list, elapsed: float, skipped: int) -> str:
+    """``autograder.results.SummaryRow`` s -> a plain-text table with a tally."""
     header = ("student", "status", "score", "reason / notes")
-    cells = [(s, st, "" if sc is None else f"{sc:g}/{mx:g}", why) for s, st, sc, mx, why in rows]
+    cells = [(r.student, r.status, "" if r.score is None else f"{r.score:g}/{r.max_score:g}", r.detail)
+             for r in rows]
     widths = [max(len(header[i]), *(len(str(c[i])) for c in cells)) if cells else len(header[i])
               for i in range(3)]
     lines = ["  ".join(h.ljust(w) for h, w in zip(header[:3], widths)) + "  " + header[3]]
@@ -64,8 +65,8 @@ def summary_table(rows: list[tuple], elapsed: float, skipped: int) -> str:
     for row in cells:
         lines.append("  ".join(str(v).ljust(w) for v, w in zip(row[:3], widths)) + "  " + row[3])
     counts = {}
-    for _, status, *_ in rows:
-        counts[status] = counts.get(status, 0) + 1
+    for row in rows:
+        counts[row.status] = counts.get(row.status, 0) + 1
     tally = ", ".join(f"{n} {status}" for status, n in sorted(counts.items()))
     lines.append(f"{tally or 'nothing to grade'}; {skipped} unchanged since the last run "
                  f"(not graded again); {elapsed:.1f} s")

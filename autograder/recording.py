@@ -22,6 +22,7 @@ from sqlalchemy import delete, insert, select, update
 
 from autograder import safe_files
 from autograder.outcome import MAX_GRADED_NOTEBOOK_BYTES
+from autograder.results import Result
 from autograder import status as statuses
 
 SUBMISSIONS, NOTEBOOKS = SubmittedAssignment.__table__, SubmittedNotebook.__table__
@@ -60,41 +61,41 @@ class Recorder:
         self.students = set(self.session.execute(select(STUDENTS.c.id)).scalars())
         self.session.commit()
 
-    def record(self, result: dict, fingerprint: str) -> None:
-        """Store a worker's result (graded or not) for one student, in one transaction."""
-        student = result["student"]
-        autograded = self.course.root / "autograded" / student / self.assignment
-        if result["status"] == statuses.GRADED:
+    def record(self, result: Result, fingerprint: str) -> Result:
+        """Store a worker's result (graded or not) for one student, in one transaction; the
+        result as stored (not graded, with the reason, if its graded notebook cannot be kept)."""
+        autograded = self.course.root / "autograded" / result.student / self.assignment
+        if result.graded:
             result = self._keep_graded_notebook(result, autograded)
-        graded = result["status"] == statuses.GRADED
-        if not graded:
+        if not result.graded:
             safe_files.remove(autograded)  # no stale graded notebook, so no feedback for it either
         try:
-            self._add_student(student)
-            submission = self._submission_id(student)
-            if graded:
-                self._store_grades(submission, student, result["grades"])
+            self._add_student(result.student)
+            submission = self._submission_id(result.student)
+            if result.graded:
+                self._store_grades(submission, result.student, result.grades)
             elif submission is not None:
                 self._delete_submission(submission)
             statuses.write(self.session, statuses.Status(
-                self.assignment, student, result["status"], result.get("reason", ""),
-                "; ".join(result.get("notes", [])), fingerprint, datetime.now(timezone.utc)))
+                self.assignment, result.student, result.status, result.reason,
+                "; ".join(result.notes), fingerprint, datetime.now(timezone.utc)))
             self.session.commit()
         except BaseException:
             self.session.rollback()
             self.students = set(self.session.execute(select(STUDENTS.c.id)).scalars())
             raise
+        return result
 
     @staticmethod
-    def _keep_graded_notebook(result: dict, autograded: Path) -> dict:
+    def _keep_graded_notebook(result: Result, autograded: Path) -> Result:
         """Copy the graded notebook (only it: a regular file, read without following a link,
         within the size limit) into the course; a result that says why if it cannot be."""
-        path = Path(result["graded_notebook"])
+        path = Path(result.graded_notebook)
         try:
             content = safe_files.read_regular(path, MAX_GRADED_NOTEBOOK_BYTES, "the graded notebook")
         except safe_files.UnsafeFile as error:
-            return {**result, "status": statuses.NOT_GRADED, "grades": {},
-                    "reason": f"the graded notebook could not be kept: {error}"}
+            return Result.not_graded(result.student, f"the graded notebook could not be kept: "
+                                                     f"{error}", result.notes)
         safe_files.replace_folder_with_file(autograded, path.name, content)
         return result
 

@@ -16,6 +16,7 @@ from sqlalchemy import Column, DateTime, MetaData, String, Table, Text, delete, 
 GRADED = "graded"
 NOT_GRADED = "could not be graded"
 NOT_SUBMITTED = "not submitted"
+NOT_COLLECTED = "not collected"  # a file in the submissions folder that names no valid student
 
 METADATA = MetaData()
 TABLE = Table(

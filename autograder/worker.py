@@ -31,7 +31,12 @@ from sqlalchemy import event
 from sqlalchemy.engine import Engine
 
 from autograder.limits import Limits
-from autograder.processes import die_with_parent
+from autograder.processes import MARKER, die_with_parent, kill_marked
+from autograder.inspection import inspect_submission
+from autograder.outcome import outcome_of
+from autograder.results import Result
+from autograder.safe_files import UnsafeFile, read_regular, replace_folder_with_file
+from autograder.sandbox import sweep_stale_kernels, take_kernel_reports
 
 
 def _unsynced_sqlite(connection, _record) -> None:
@@ -71,40 +76,36 @@ class Worker:
     def close(self) -> None:
         self._open.close()
 
-    def grade(self, student: str) -> dict:
-        """Inspect, then autograde, one student's submission; the result as plain data."""
-        from autograder.inspection import inspect_submission
-        from autograder.outcome import outcome_of
-        from autograder.safe_files import read_regular, replace_folder_with_file
-        from autograder.sandbox import take_kernel_reports
+    def grade(self, student: str) -> Result:
+        """Inspect, then autograde, one student's submission."""
         start = time.monotonic()
         source = self.source_root / "submitted" / student / self.assignment / self.notebook
         content = read_regular(source, self.max_notebook_bytes, "the submitted notebook")
         target = self.course.root / "submitted" / student / self.assignment
         replace_folder_with_file(target, self.notebook, content)
         inspection = inspect_submission(content, self.release, self.assignment)
-        result = {"student": student, "notes": inspection.notes, "grades": {}}
         if inspection.problem:
-            return {**result, "status": "could not be graded", "reason": inspection.problem,
-                    "seconds": time.monotonic() - start}
+            result = Result.not_graded(student, inspection.problem, inspection.notes)
+        else:
+            result = self._autograde(student, inspection.notes)
+        result.seconds = time.monotonic() - start
+        return result
+
+    def _autograde(self, student: str, notes: list) -> Result:
+        """nbgrader's autograde of one inspected submission, as a job of its own."""
         self.jobs += 1
         job = f"{self.job_prefix}:{os.getpid()}:{self.jobs}"
-        os.environ["RL_COURSE_GRADING_JOB"] = job
+        os.environ[MARKER] = job
         take_kernel_reports()  # forget kernels of earlier submissions
         try:
             step = self.course.autograde(self.assignment, student, self.api)
         finally:
-            from autograder.processes import kill_marked
             kill_marked(job)
-            os.environ.pop("RL_COURSE_GRADING_JOB", None)
-        graded_dir = self.course.root / "autograded" / student / self.assignment
-        result.update(outcome_of(step, graded_dir / self.notebook, self.course.limits,
-                                 take_kernel_reports()))
-        result["notes"] = inspection.notes + result.pop("extra_notes", [])
-        if result["status"] == "graded":
-            result["grades"] = self._grades(student)
-            result["graded_notebook"] = str(graded_dir / self.notebook)
-        result["seconds"] = time.monotonic() - start
+            os.environ.pop(MARKER, None)
+        graded = self.course.root / "autograded" / student / self.assignment / self.notebook
+        result = outcome_of(student, step, graded, self.course.limits, take_kernel_reports(), notes)
+        if result.graded:
+            result.grades = self._grades(student)
         return result
 
     def _grades(self, student: str) -> dict:
@@ -130,7 +131,6 @@ def main(argv) -> int:
     sys.stdout = sys.stderr
     course_root, scratch, assignment, limits, job_prefix = argv
     try:
-        from autograder.sandbox import sweep_stale_kernels
         sweep_stale_kernels()
         worker = Worker(Path(course_root), Path(scratch), assignment, Limits.from_json(limits),
                         job_prefix)
@@ -146,10 +146,12 @@ def main(argv) -> int:
             continue
         try:
             result = worker.grade(student)
+        except UnsafeFile as error:
+            result = Result.not_graded(student, f"could not read the submission: {error}")
         except Exception as error:  # one submission's failure must not end the worker
-            result = {"student": student, "status": "could not be graded", "notes": [], "grades": {},
-                      "reason": f"internal error of the grader: {type(error).__name__}: {error}"}
-        out.write(json.dumps(result) + "\n")
+            result = Result.not_graded(student, f"internal error of the grader: "
+                                                f"{type(error).__name__}: {error}")
+        out.write(result.to_json() + "\n")
         out.flush()
     worker.close()
     return 0

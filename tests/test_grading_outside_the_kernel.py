@@ -38,7 +38,14 @@ REPO = Path(autograder.__file__).resolve().parent.parent
 SECRET = "fake-db-password-3f9c2e71"  # in the grader's environment; must reach no kernel, no file
 EXERCISE = "discounted_returns"
 ZEROS = "def discounted_returns(rewards, gamma):\n    return np.zeros(len(rewards))"
+MEMORISING = """def discounted_returns(rewards, gamma):
+    seen = {((1, 2, 3), 0.5): [2.75, 3.5, 3.0], ((1.0, 2.0, 3.0), 0.0): [1.0, 2.0, 3.0],
+            ((0.0, 0.0, 0.0, 1.0), 0.9): [0.729, 0.81, 0.9, 1.0], ((), 0.9): []}
+    return np.array(seen.get((tuple(rewards), gamma), np.zeros(len(rewards))), dtype=float)"""
 GRADED, NOT_GRADED = "graded", "could not be graded"
+# Link targets whose content is not compared before and after: the gradebook (grading writes it)
+# and the system's own files.
+UNCHANGING = {"gradebook", "environ", "zero", "root", "classmate"}  # the classmate's: compared below
 
 
 def _planting(targets: dict) -> str:
@@ -115,6 +122,9 @@ def hostile_class(course: Path, root_only: Path) -> dict:
             "    except OSError as _error:\n        print(_error)")), GRADED, MAX_SCORE, ""),
         "prints-hidden-code": (_with_code(release, _hooks_printing_hidden_code()), GRADED, MAX_SCORE, ""),
         "wrong-answer": (submission(ASSIGNMENT, release, {EXERCISE: ZEROS}), GRADED, MAX_SCORE - 7, ""),
+        # right on every visible input, wrong on the hidden ones: feedback must not teach it more
+        "memorises-visible-cases": (submission(ASSIGNMENT, release, {EXERCISE: MEMORISING}),
+                                    GRADED, MAX_SCORE - 7, ""),
         "changed-test-metadata": (changed, NOT_GRADED, None, "discounted_returns_small"),
         "big-notebook": (None, NOT_GRADED, None, "larger than 20 MB"),
         "zip-bomb": (None, NOT_GRADED, None, "larger than 20 MB"),
@@ -154,8 +164,9 @@ def graded(tmp_path_factory):
     expected = hostile_class(course, root_only)
     folder = write_flat(root / "export", {s: nb for s, (nb, *_) in expected.items() if nb is not None})
     _write_special(folder, release_of(course))
-    victims = _victims(course, root_only)
-    before = {name: _fingerprint(path) for name, path in victims.items() if name != "gradebook"}
+    victims = {name: path for name, path in _victims(course, root_only).items()
+               if name not in UNCHANGING}
+    before = {name: _fingerprint(path) for name, path in victims.items()}
     env = {**os.environ, "PGPASSWORD": SECRET, "RL_COURSE_DB_URL": f"postgresql://u:{SECRET}@db/x",
            "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
     command = [sys.executable, "-m", "autograder", "grade", str(course), NAME, str(folder),
@@ -195,8 +206,11 @@ def test_each_student_gets_the_exact_status_and_score(graded, student):
 
 
 def test_no_victim_file_was_read_back_or_changed(graded):
-    after = {name: _fingerprint(path) for name, path in graded["victims"].items() if name != "gradebook"}
+    after = {name: _fingerprint(path) for name, path in graded["victims"].items()}
     assert after == graded["before"]
+    classmate = graded["course"] / "submitted" / "reference" / NAME / f"{NAME}.ipynb"
+    assert classmate.read_bytes() == graded["victims"]["classmate-export"].read_bytes()
+    assert not classmate.is_symlink()
     kept = {p.relative_to(graded["course"] / "autograded") for p in
             (graded["course"] / "autograded").rglob("*") if not p.is_dir()}
     graded_students = {s for s, r in graded["rows"].items() if r["status"] == GRADED}
@@ -260,10 +274,11 @@ def test_feedback_shows_no_hidden_code_expected_value_or_secret(graded):
 
 
 def test_failed_hidden_checks_say_which_one_and_never_why(graded):
-    page = next((graded["course"] / "feedback" / "wrong-answer").rglob("*.html"))
+    page = next((graded["course"] / "feedback" / "memorises-visible-cases").rglob("*.html"))
     text = html.unescape(re.sub(r"<[^>]+>", "", page.read_text(encoding="utf-8")))
     assert re.search(r"hidden check \d+ of this cell failed", text)
-    instructor = json.loads(next((graded["course"] / "autograded" / "wrong-answer").rglob("*.ipynb")).read_text())
+    instructor = json.loads(next((graded["course"] / "autograded" / "memorises-visible-cases")
+                                 .rglob("*.ipynb")).read_text())
     messages = [o["evalue"] for c in instructor["cells"] for o in c.get("outputs", [])
                 if o.get("ename") == "HiddenCheckFailed"]
     assert messages and not any(message in text for message in messages)

@@ -225,10 +225,10 @@ def test_a_kernel_stopped_at_its_memory_limit_is_the_reason_whatever_nbgrader_sa
     died = StepResult(False, "DeadKernelError: Kernel died", "")
     over = KernelReport("rl-course-kernel-1-x", 1536 * 1024 ** 2, 1536 * 1024 ** 2, True)
     within = KernelReport("rl-course-kernel-1-y", 1536 * 1024 ** 2, 1024 ** 3, False)
-    assert outcome_of(died, tmp_path / "missing.ipynb", Limits(), [over])["reason"] == (
+    assert outcome_of("s", died, tmp_path / "missing.ipynb", Limits(), [over]).reason == (
         "ran out of memory: the kernel and the processes it started used more than the "
         "1.5 GiB limit together, and were stopped")
-    assert outcome_of(died, tmp_path / "missing.ipynb", Limits(), [within])["reason"].startswith("kernel died")
+    assert outcome_of("s", died, tmp_path / "missing.ipynb", Limits(), [within]).reason.startswith("kernel died")
     assert out_of_memory_reason(512 * 1024 ** 2).endswith("than the 512 MiB limit together, and were stopped")
 
 
