@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed-$(shell cat requirements.lock pyproject.toml | cksum
 export PATH := $(CURDIR)/$(VENV)/bin:$(PATH)
 export PYTHONHASHSEED := 0
 
-.PHONY: book clean-book test benchmarks notebooks lock
+.PHONY: book clean-book test benchmarks notebooks mutation lock
 
 $(STAMP): requirements.lock pyproject.toml
 	test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
@@ -31,6 +31,11 @@ benchmarks: $(STAMP)
 
 notebooks: $(STAMP)
 	$(VENV)/bin/python -m autograder.notebooks
+
+# Mutation score of every assignment (slow, not part of `make test`); e.g.
+#   make mutation MUTATION_ARGS="ch02_bandits --max 60 --seed 1"
+mutation: $(STAMP)
+	nice -n 10 $(VENV)/bin/python tools/mutation.py $(MUTATION_ARGS)
 
 # After a deliberate upgrade of a dependency: re-pin everything from the current venv.
 lock: $(STAMP)
