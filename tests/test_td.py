@@ -3,6 +3,8 @@
 Runs are fewer than the book's where the stated tolerance allows (said at each test); every
 expected number is either the book's, with its example or figure, or computed here.
 """
+import sys
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -243,6 +245,84 @@ def test_max_bias_vectorised_equals_per_run_loop(max_bias_curves):
                           for run in range(200)])
         standard_error = rates.std(ddof=1) / np.sqrt(200)
         assert abs(rates.mean() - max_bias_curves[name][window].mean()) < 4 * standard_error
+
+
+class _SameDraws:
+    """A stand-in for a Generator that gives two implementations the same draws, whatever their order.
+
+    Each kind of draw has a stream of its own, told apart by the function that draws: the
+    explore-or-not uniforms and the random actions (epsilon-greedy), the coin of Double
+    Q-learning, B's rewards (``max_bias.transition``). Greedy ties always go to the lowest
+    index (the batched code breaks them by uniform noise, the per-run code by an integer), and
+    the batched code's random action, drawn whether it explores or not, takes a draw only
+    when it explores. Any other caller fails the test, so a renamed function cannot slip by.
+    """
+
+    def __init__(self, seed, epsilon):
+        streams = np.random.default_rng(seed)
+        self.streams = {kind: iter(streams.random(5000)) for kind in ("explore", "arm", "coin")}
+        self.rewards = iter(streams.normal(-0.1, 1.0, 5000))
+        self.epsilon, self.exploring = epsilon, None
+
+    def _caller(self):
+        return sys._getframe(2).f_code.co_name  # the function that called random(), integers()...
+
+    def _take(self, kind, size):
+        count = int(np.prod(size)) if size is not None else 1
+        values = np.array([next(self.streams[kind]) for _ in range(count)])
+        return float(values[0]) if size is None else values.reshape(size)
+
+    def random(self, size=None):
+        caller = self._caller()
+        if caller in ("epsilon_greedy_action", "epsilon_greedy"):
+            draws = self._take("explore", size)
+            self.exploring = np.asarray(draws) < self.epsilon
+            return draws
+        if caller in ("double_q_learning", "learn"):
+            return self._take("coin", size)
+        if caller == "greedy_action":  # noise among tied arms: decreasing, so the lowest index wins
+            return np.tile(np.linspace(1.0, 0.5, size[-1]), (size[0], 1))
+        raise AssertionError(f"unexpected random() from {caller}")
+
+    def integers(self, high, size=None):
+        caller = self._caller()
+        if caller not in ("epsilon_greedy_action", "epsilon_greedy"):
+            raise AssertionError(f"unexpected integers() from {caller}")
+        exploring = np.broadcast_to(self.exploring, () if size is None else size)
+        arms = np.zeros(exploring.shape, dtype=np.int64)  # a tie (per-run code): the lowest index
+        arms[exploring] = (self._take("arm", (int(exploring.sum()),)) * high).astype(np.int64)
+        return int(arms) if size is None else arms
+
+    def normal(self, loc, scale, size):
+        assert self._caller() == "transition" and (loc, scale) == (-0.1, 1.0)
+        return np.array([next(self.rewards) for _ in range(int(np.prod(size)))])
+
+
+@pytest.mark.parametrize("method,learner", [("double_q", td_control.double_q_learning),
+                                            ("q_learning", td_control.q_learning)])
+def test_max_bias_batched_run_equals_the_exercise_on_the_same_draws(method, learner):
+    # One run of the batched Fig 6.5 code and the exercise's learner on MaxBias-v0, fed the same
+    # exploration, action, coin and reward draws: the same action in A in every episode. Ten
+    # streams: one alone can hide a difference (a halved step size changed 5 of 10 here).
+    n_episodes, epsilon = 300, 0.3
+    env = gym.make("rlcourse/MaxBias-v0")
+    env.reset(seed=0)
+    for stream in range(10):
+        batched = td_control.max_bias_left_fraction(method, 1, n_episodes, _SameDraws(stream, epsilon),
+                                                    epsilon=epsilon)
+        draws = _SameDraws(stream, epsilon)
+        env.unwrapped.np_random = draws  # B's rewards from the same stream (resets without a seed keep it)
+        went_left = learner(env, n_episodes, 0.1, epsilon, 1.0, draws).first_actions == 0
+        assert 0.1 < went_left.mean() < 0.9  # both actions taken: the comparison can tell them apart
+        np.testing.assert_array_equal(batched, went_left.astype(float), err_msg=f"stream {stream}")
+
+
+def test_same_draws_tell_double_q_from_q_learning():
+    # The check above can fail: on the same draws, Q-learning's choices are not Double Q-learning's.
+    epsilon = 0.3
+    double = td_control.max_bias_left_fraction("double_q", 1, 300, _SameDraws(5, epsilon), epsilon=epsilon)
+    single = td_control.max_bias_left_fraction("q_learning", 1, 300, _SameDraws(5, epsilon), epsilon=epsilon)
+    assert not np.array_equal(double, single)
 
 
 def test_max_bias_rejects_unknown_method():
