@@ -1,13 +1,14 @@
 # The two commands of the README:
 #   make book   build the rendered book (sets up .venv first if needed), print the page to open
 #   make test   run every test (builds the book first: a page that fails to execute fails)
+# and the developer's loop: make test-quick   every test not marked slow, no book build (about 2 min)
 PYTHON ?= python3.11
 VENV := .venv
 STAMP := $(VENV)/.installed-$(shell cat requirements.lock pyproject.toml | cksum | cut -d' ' -f1)
 export PATH := $(CURDIR)/$(VENV)/bin:$(PATH)
 export PYTHONHASHSEED := 0
 
-.PHONY: book clean-book test benchmarks notebooks mutation lock
+.PHONY: book clean-book test test-quick benchmarks notebooks mutation lock
 
 $(STAMP): requirements.lock pyproject.toml
 	test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
@@ -25,6 +26,9 @@ clean-book: $(STAMP)
 
 test: book
 	$(VENV)/bin/python -m pytest
+
+test-quick: $(STAMP)
+	$(VENV)/bin/python -m pytest -m "not slow"
 
 benchmarks: $(STAMP)
 	for script in benchmarks/bench_*.py; do $(VENV)/bin/python $$script || exit 1; done
