@@ -30,6 +30,7 @@ repository:
 sphinx:
   local_extensions:
     offline_mathjax: book/_ext
+    code_inputs: book/_ext      # a page executes again when code it imports changes
   config:
     html_show_copyright: true
     nb_ipywidgets_js: {}        # no widget scripts from a CDN
