@@ -113,6 +113,8 @@ def parser() -> argparse.ArgumentParser:
                                  default=SUBMISSION_TIMEOUT_SECONDS,
                                  help="seconds one submission may take in all "
                                       f"(default {SUBMISSION_TIMEOUT_SECONDS})")
+    from autograder import student_kit  # student-kit DIR: writes a folder, needs no course
+    student_kit.add_command(sub)
     return top
 
 
