@@ -26,5 +26,8 @@ register(id="rlcourse/GridWorld4x4-v0", entry_point="rlcourse.envs.gridworld:Gri
          max_episode_steps=1000)
 register(id="rlcourse/GridWorld5x5-v0", entry_point="rlcourse.envs.gridworld:GridWorld5x5Env",
          max_episode_steps=100)
+register(id="rlcourse/DynaMaze-v0", entry_point="rlcourse.envs.dyna_maze:DynaMazeEnv")
+register(id="rlcourse/BlockingMaze-v0", entry_point="rlcourse.envs.dyna_maze:BlockingMazeEnv")
+register(id="rlcourse/ShortcutMaze-v0", entry_point="rlcourse.envs.dyna_maze:ShortcutMazeEnv")
 register(id="rlcourse/RandomWalk1000-v0", entry_point="rlcourse.envs.random_walk_1000:RandomWalk1000Env")
 register(id="rlcourse/Baird-v0", entry_point="rlcourse.envs.baird:BairdEnv", max_episode_steps=1000)
