@@ -35,6 +35,8 @@ sphinx:
     html_show_copyright: true
     nb_ipywidgets_js: {}        # no widget scripts from a CDN
     suppress_warnings: ["mystnb.unknown_mime_type"]
+    html_static_path: [book/_static]   # the Chinese terms' web font (tools/subset_cjk_font.py)
+    html_css_files: [cjk.css]
     html_theme_options:
       use_download_button: true
       use_fullscreen_button: false
