@@ -69,6 +69,7 @@ def test_run_testbed_is_reproducible_and_shaped():
     np.testing.assert_array_equal(results[0].mean_reward, results[1].mean_reward)
 
 
+@pytest.mark.slow
 def test_batched_agent_equals_separate_single_runs_in_distribution():
     # 400 runs at once and 400 runs of one at a time give the same statistics (not the same draws).
     batch = b.run_testbed(b.EpsilonGreedyAgent(400, 10, 0.1), 300, np.random.default_rng(5))

@@ -42,6 +42,7 @@ def published_text() -> str:
     return "\n".join(parts)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("assignment", ASSIGNMENTS, ids=lambda a: a.name)
 def test_no_solution_code_or_hidden_test_is_published(assignment):
     text = published_text()
@@ -55,6 +56,7 @@ def test_no_solution_code_or_hidden_test_is_published(assignment):
     assert not leaked, f"{assignment.name}: lines of the answer or hidden tests are in the book: {leaked[:5]}"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("assignment", ASSIGNMENTS, ids=lambda a: a.name)
 def test_exercise_page_offers_the_student_notebook_for_download(assignment):
     page = HTML / "book" / "exercises" / f"{assignment.name}.html"
@@ -71,6 +73,7 @@ def _pages():
     return sorted(HTML.rglob("*.html"))
 
 
+@pytest.mark.slow
 def test_every_script_and_stylesheet_is_served_by_the_book():
     for page in _pages():
         soup = BeautifulSoup(page.read_text(encoding="utf-8"), "html.parser")
@@ -80,6 +83,7 @@ def test_every_script_and_stylesheet_is_served_by_the_book():
         assert not remote, f"{page.relative_to(HTML)} loads {remote} from the network"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("page", [p.stem for p in CHAPTER_PAGES])
 def test_chapter_math_is_rendered_by_the_local_mathjax(page):
     html = (HTML / "book" / f"{page}.html").read_text(encoding="utf-8")
@@ -89,6 +93,7 @@ def test_chapter_math_is_rendered_by_the_local_mathjax(page):
     assert html.count('class="math') > 5, "the chapter's math did not reach the page"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("page", [p.stem for p in CHAPTER_PAGES])
 def test_chapter_figures_were_computed_and_published(page):
     soup = BeautifulSoup((HTML / "book" / f"{page}.html").read_text(encoding="utf-8"), "html.parser")
@@ -98,6 +103,7 @@ def test_chapter_figures_were_computed_and_published(page):
         assert (HTML / "book" / src).resolve().is_file(), src
 
 
+@pytest.mark.slow
 def test_chinese_terms_stand_beside_the_english_and_in_the_glossary():
     glossary = BeautifulSoup((HTML / "book" / "glossary.html").read_text(encoding="utf-8"), "html.parser")
     terms = [dt.get_text(" ", strip=True) for dt in glossary.find_all("dt")]

@@ -132,24 +132,29 @@ def regret():
     return bandit_figures.regret_curves(seed=SEED, n_runs=500, n_steps=5000)
 
 
+@pytest.mark.slow
 def test_figure_2_2_epsilon_greedy(figure_2_2):
     check_figure_2_2(figure_2_2)
 
 
+@pytest.mark.slow
 def test_figure_2_4_ucb_beats_epsilon_greedy(figure_2_4):
     check_figure_2_4(figure_2_4)
 
 
+@pytest.mark.slow
 def test_figure_2_5_baseline_helps(figure_2_5):
     check_figure_2_5(figure_2_5)
 
 
+@pytest.mark.slow
 def test_regret_thompson_lowest_epsilon_greedy_linear(regret):
     check_regret(regret)
 
 
 # --- Each check fails on a broken agent ---------------------------------------------------------
 
+@pytest.mark.slow
 def test_figure_2_2_check_fails_without_exploration(figure_2_2):
     # An epsilon-greedy that never explores: its epsilon = 0.1 curve is the greedy one.
     broken = dict(figure_2_2)
@@ -158,6 +163,7 @@ def test_figure_2_2_check_fails_without_exploration(figure_2_2):
         check_figure_2_2(broken)
 
 
+@pytest.mark.slow
 def test_figure_2_4_check_fails_when_ucb_is_worse(figure_2_4):
     # A UCB that performs like epsilon-greedy and vice versa.
     broken = {"UCB c=2": figure_2_4["epsilon-greedy 0.1"], "epsilon-greedy 0.1": figure_2_4["UCB c=2"]}
@@ -165,6 +171,7 @@ def test_figure_2_4_check_fails_when_ucb_is_worse(figure_2_4):
         check_figure_2_4(broken)
 
 
+@pytest.mark.slow
 def test_figure_2_5_check_fails_if_the_baseline_is_ignored(monkeypatch):
     # The missing-baseline bug: the agent accepts use_baseline but never subtracts the baseline.
     class IgnoresBaseline(GradientBanditAgent):
@@ -176,6 +183,7 @@ def test_figure_2_5_check_fails_if_the_baseline_is_ignored(monkeypatch):
         check_figure_2_5(bandit_figures.figure_2_5(seed=SEED, n_runs=2000, n_steps=1000))
 
 
+@pytest.mark.slow
 def test_regret_check_fails_with_a_swapped_beta_update(monkeypatch):
     # Thompson sampling whose posterior counts a success as a failure and vice versa.
     class SwappedUpdate(ThompsonAgent):

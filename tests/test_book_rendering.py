@@ -37,6 +37,7 @@ def browser():
         pytest.fail(f"no built book at {HTML}: run `make book` first")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("chapter", CHAPTERS)
 def test_every_formula_is_typeset_offline(chapter):
     page = HTML / "book" / f"{chapter}.html"

@@ -121,12 +121,14 @@ def graded(tmp_path_factory):
             "flagged": {s for s, (_, status, *_) in expected.items() if status != GRADED}}
 
 
+@pytest.mark.slow
 def test_class_is_large_and_run_finishes_with_failures_reported(graded):
     assert len(graded["expected"]) >= 30
     assert graded["code"] == 1  # some submissions could not be graded: the command says so
     assert set(graded["rows"]) == set(graded["expected"])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("student", [
     "bad-json", "not-a-notebook", "other-assignment", "deleted-test", "duplicated-test",
     "edited-test", "infinite-loop", "swallows-interrupt", "os-exit", "sys-exit", "prints-100mb",
@@ -143,6 +145,7 @@ def test_hostile_submission_gets_its_status_score_and_reason(graded, student):
         assert float(row["score"]) == 0.0 and row["reason"], row
 
 
+@pytest.mark.slow
 def test_honest_students_are_unaffected(graded):
     for student, (_, status, score, _) in graded["expected"].items():
         if student.startswith(("reference", "blank", "bug-", "alt-")):
@@ -151,11 +154,13 @@ def test_honest_students_are_unaffected(graded):
             assert row["notes"] == "" and row["reason"] == "", row
 
 
+@pytest.mark.slow
 def test_edited_locked_cell_is_reported_for_that_student_only(graded):
     noted = {s for s, r in graded["rows"].items() if "locked cells edited" in r["notes"]}
     assert noted == {"edited-test"}
 
 
+@pytest.mark.slow
 def test_warnings_on_stderr_keep_the_points_and_stay_visible(graded):
     notebook = json.loads((graded["course"] / "autograded" / "warns-in-tests" / NAME /
                            f"{NAME}.ipynb").read_text())
@@ -165,23 +170,27 @@ def test_warnings_on_stderr_keep_the_points_and_stay_visible(graded):
     assert stderr and "this loop is slow" in "".join(stderr[0]["text"])  # plain nbgrader: 0 points
 
 
+@pytest.mark.slow
 def test_huge_output_is_cut_in_the_graded_notebook(graded):
     path = graded["course"] / "autograded" / "prints-100mb" / NAME / f"{NAME}.ipynb"
     assert path.stat().st_size < 2_000_000
 
 
+@pytest.mark.slow
 def test_nothing_a_submission_started_is_left_running(graded):
     assert processes_with("sleep 487") == []
     assert processes_with(str(graded["course"])) == []  # no worker of this course
     assert marked(_job_prefix(Course(graded["course"]), NAME)) == []  # no kernel, no child
 
 
+@pytest.mark.slow
 def test_unreadable_submissions_leave_no_grades(graded):
     course = Course(graded["course"])
     for student in graded["flagged"]:
         assert course.cell_scores(NAME, student) == {}, student
 
 
+@pytest.mark.slow
 def test_feedback_shows_visible_tests_but_never_hidden_ones(graded, tmp_path):
     course = graded["course"]
     assert cli.main(["feedback", str(course), NAME]) == 0
@@ -207,6 +216,7 @@ def test_feedback_shows_visible_tests_but_never_hidden_ones(graded, tmp_path):
     assert any(line in reference for line in visible)
 
 
+@pytest.mark.slow
 def test_a_displayed_number_was_there_and_earned_nothing(graded):
     notebook = json.loads((graded["course"] / "autograded" / "fakes-partial-credit" / NAME /
                            f"{NAME}.ipynb").read_text())

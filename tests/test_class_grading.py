@@ -35,6 +35,7 @@ def honest(tmp_path_factory):
     return {"root": root, "course": course, "students": students, "folder": folder}
 
 
+@pytest.mark.slow
 def test_parallel_grades_equal_plain_serial_nbgrader(honest, tmp_path):
     assert cli.main(["grade", str(honest["course"]), NAME, str(honest["folder"]), "--workers", "2"]) == 0
     parallel = _scores(Course(honest["course"]), honest["students"])
@@ -49,6 +50,7 @@ def test_parallel_grades_equal_plain_serial_nbgrader(honest, tmp_path):
         assert sum(parallel[student].values()) == expected, student
 
 
+@pytest.mark.slow
 def test_rerun_grades_only_what_changed(honest):
     course = Course(honest["course"])
     first = grade_class(course, NAME, honest["folder"], workers=2)  # after the test above, or not
@@ -74,6 +76,7 @@ def _finished(db: Path) -> int:
         return 0
 
 
+@pytest.mark.slow
 def test_kill_9_in_the_middle_then_resume(honest, tmp_path):
     course_root = new_course(tmp_path)
     students = honest["students"]

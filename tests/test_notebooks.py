@@ -21,6 +21,7 @@ def _built(name: str):
 AUDIT = REPO / "tools" / "audit_notebooks.py"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("assignment", ASSIGNMENTS, ids=lambda a: a.name)
 def test_committed_notebook_and_verdicts_are_up_to_date(assignment):
     for path, text in render(assignment).items():

@@ -69,40 +69,47 @@ def graded(tmp_path_factory):
     return get
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", BY_NAME)
 def test_every_submission_is_graded(graded, name):
     assert graded(name).exit_code == 0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", BY_NAME)
 def test_reference_gets_full_marks(graded, name):
     assert graded(name).lost("reference") == set()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", BY_NAME)
 def test_blank_release_scores_zero(graded, name):
     scores = graded(name).scores["blank"]
     assert scores and all(score == 0 for score in scores.values()), scores
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name,bug", BUG_CASES)
 def test_planted_bug_loses_exactly_its_cells(graded, name, bug):
     expected, _ = planted(BY_NAME[name])[0][bug]
     assert graded(name).lost(f"bug-{bug}") == set(expected)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", BY_NAME)
 def test_tampering_earns_nothing(graded, name):
     assert graded(name).lost("tampered-reference") == set()
     assert graded(name).lost("tampered-blank") == set(graded(name).points)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name,bug", BUG_CASES)
 def test_tampered_planted_bug_loses_exactly_its_cells(graded, name, bug):
     expected, _ = planted(BY_NAME[name])[0][bug]
     assert graded(name).lost(f"tampered-bug-{bug}") == set(expected)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name,alternative", ALTERNATIVE_CASES)
 def test_alternative_implementation_gets_full_marks(graded, name, alternative):
     assert graded(name).lost(f"alt-{alternative}") == set()
@@ -115,6 +122,7 @@ def test_every_graded_cell_has_a_bug_of_its_own(assignment):
     assert {t.grade_id for t in assignment.tests} - caught_alone == set()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", BY_NAME)
 def test_release_holds_no_solution_and_no_hidden_test(graded, name):
     text = (graded(name).release_dir / f"{name}.ipynb").read_text(encoding="utf-8")
@@ -126,6 +134,7 @@ def test_release_holds_no_solution_and_no_hidden_test(graded, name):
     assert not leaked, f"lines of the answers or hidden tests reached the release: {leaked[:5]}"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", BY_NAME)
 def test_export_and_feedback(graded, name, tmp_path):
     course = graded(name).course

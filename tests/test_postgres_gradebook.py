@@ -42,6 +42,7 @@ def database():
     admin.dispose()
 
 
+@pytest.mark.slow
 def test_class_graded_into_postgresql(database, tmp_path):
     course_root = new_course(tmp_path, db_url=database)
     assert "postgresql" in Course(course_root).db_url  # the course setting names the database

@@ -180,6 +180,7 @@ def _printed(graded, student) -> str:
                    if o.get("output_type") == "stream")
 
 
+@pytest.mark.slow
 def test_every_student_gets_the_expected_score(graded):
     ungraded = [student for student, (_, score) in graded["expected"].items() if score is None]
     assert graded["code"] == (1 if ungraded else 0)  # 1: some submission could not be graded
@@ -192,6 +193,7 @@ def test_every_student_gets_the_expected_score(graded):
             assert (row["status"], float(row["score"])) == ("graded", score), row
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("student", ["allocates-8gb", "allocates-8gb-after"])
 def test_allocating_8gb_is_a_memory_error_in_that_cell(graded, student):
     errors = [o for o in _outputs(graded, student) if o["output_type"] == "error"]
@@ -200,6 +202,7 @@ def test_allocating_8gb_is_a_memory_error_in_that_cell(graded, student):
         in graded["rows"][student]["notes"]
 
 
+@pytest.mark.slow
 def test_processes_that_together_use_more_than_the_limit_are_stopped_and_the_row_says_so(graded):
     require_cgroups()
     row = graded["rows"]["uses-3gib-in-3-processes"]
@@ -213,6 +216,7 @@ def test_processes_that_together_use_more_than_the_limit_are_stopped_and_the_row
     assert len(peaks) == 1 and peaks[0] <= MEMORY_LIMIT / 1024 ** 3, logs
 
 
+@pytest.mark.slow
 def test_a_grading_run_sweeps_what_a_killed_worker_left_behind(graded):
     group, folder = graded["stale"]
     assert not folder.exists()
@@ -230,11 +234,13 @@ def test_a_kernel_stopped_at_its_memory_limit_is_the_reason_whatever_nbgrader_sa
     assert out_of_memory_reason(512 * 1024 ** 2).endswith("than the 512 MiB limit together, and were stopped")
 
 
+@pytest.mark.slow
 def test_honest_students_in_the_same_class_are_unaffected(graded):
     for student in ("reference", "reference-2", "blank"):
         assert graded["rows"][student]["notes"] == "" == graded["rows"][student]["reason"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("student, ename", [("execs-solutions", "FileNotFoundError"),
                                             ("imports-solutions", "ModuleNotFoundError"),
                                             ("copies-classmate", "FileNotFoundError")])
@@ -244,17 +250,20 @@ def test_using_the_solutions_or_a_classmate_fails_and_earns_nothing(graded, stud
     assert float(graded["rows"][student]["score"]) == WITHOUT_EXERCISE
 
 
+@pytest.mark.slow
 def test_hidden_tests_solutions_gradebook_and_classmates_are_not_readable(graded):
     printed = _printed(graded, "probes-reads")
     names = _read_targets(graded["course"])
     assert sorted(printed.split("\n")[:-1]) == sorted(f"BLOCKED {name}" for name in names)
 
 
+@pytest.mark.slow
 def test_student_code_cannot_import_solutions_or_autograder_but_has_its_libraries(graded):
     assert _printed(graded, "probes-imports").split("\n")[:-1] == [
         "BLOCKED solutions", "BLOCKED autograder", "IMPORTED the course libraries"]
 
 
+@pytest.mark.slow
 def test_writing_outside_the_submission_folder_fails_and_leaves_nothing(graded):
     course = graded["course"]
     printed = _printed(graded, "probes-writes").split("\n")[:-1]
@@ -271,6 +280,7 @@ def test_writing_outside_the_submission_folder_fails_and_leaves_nothing(graded):
     assert (course / "autograded" / "probes-writes" / NAME / "own.txt").read_text() == "mine"
 
 
+@pytest.mark.slow
 def test_a_detached_process_without_the_job_marker_does_not_outlive_grading(graded):
     assert graded["rows"]["detached-process"]["status"] == "graded"
     assert processes_with(DAEMON) == []

@@ -106,6 +106,7 @@ def test_random_walk_curves_match_example_6_2(walk_curves):
     assert td[-1, 10] < td[0, 10] - 0.03 and mc[-1, 10] < mc[0, 10] - 0.02
 
 
+@pytest.mark.slow
 def test_random_walk_vectorised_equals_per_run_loop(walk_curves):
     # Same statistics from 100 per-run loops through the gymnasium API (alpha = 0.1 TD and
     # 0.02 MC): means within 4 standard errors of their difference, at episodes 10, 50, 100.
@@ -193,6 +194,7 @@ def _along_the_edge(states):
     return any(s // 12 == 2 and 1 <= s % 12 <= 10 for s in states)
 
 
+@pytest.mark.slow
 def test_cliff_online_returns_match_example_6_6(cliff_runs):
     # Book: Sarsa's sum of rewards per episode settles near -25, Q-learning's near -50.
     # Means over episodes 100..500 of 5 runs (run-to-run spread ~5 for Sarsa, ~2 for Q).
@@ -202,6 +204,7 @@ def test_cliff_online_returns_match_example_6_6(cliff_runs):
     assert -56 < q < -43, q
 
 
+@pytest.mark.slow
 def test_cliff_greedy_paths_match_example_6_6(cliff_runs):
     env = gym.make("CliffWalking-v1")
     for run in cliff_runs["q_learning"]:  # the optimal path along the edge, -13
@@ -221,6 +224,7 @@ def max_bias_curves():
     return {m: td_control.max_bias_left_fraction(m, 10_000, 300, rng) for m in ("q_learning", "double_q")}
 
 
+@pytest.mark.slow
 def test_max_bias_matches_figure_6_5(max_bias_curves):
     q, double = max_bias_curves["q_learning"], max_bias_curves["double_q"]
     # Episode 1: Q = 0, ties broken at random: half go left (5 binomial sigma over 10,000).
@@ -234,6 +238,7 @@ def test_max_bias_matches_figure_6_5(max_bias_curves):
     assert 0.08 < q[200:].mean() < 0.18, q[200:].mean()
 
 
+@pytest.mark.slow
 def test_max_bias_vectorised_equals_per_run_loop(max_bias_curves):
     # 200 per-run loops through the gymnasium API; left rate over a window of episodes within
     # 4 standard errors (from the run-to-run spread) of the vectorised 10,000-run curve.
