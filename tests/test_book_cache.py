@@ -50,7 +50,7 @@ def test_each_page_depends_on_the_modules_it_uses():
     assert {"solutions/intro.py", "rlcourse/envs/random_walk.py", "requirements.lock"} <= ch01
     assert {"solutions/mc_td.py", "solutions/td_control.py", "rlcourse/envs/windy_gridworld.py",
             "rlcourse/envs/max_bias.py"} <= ch04
-    assert "solutions/dp.py" not in ch01 | ch04
+    assert "solutions/td_control.py" not in ch01  # chapter 1 uses no later chapter's code
 
 
 def test_a_changed_function_changes_the_digest_of_the_pages_that_use_it_only(tmp_path):

@@ -65,15 +65,12 @@ def _imported_names(tree: ast.AST, package: str) -> set[str]:
     return names
 
 
-def _module_name(path: Path, roots: list[Path]) -> tuple[str, str]:
-    """(module name, package of its relative imports) of a file found under ``roots``."""
+def _package_of(path: Path, roots: list[Path]) -> str:
+    """The package that relative imports in ``path`` (a module found under ``roots``) start from."""
     for root in roots:
         if path.is_relative_to(root.resolve()):
-            parts = list(path.relative_to(root.resolve()).with_suffix("").parts)
-            if parts[-1] == "__init__":
-                parts.pop()
-                return ".".join(parts), ".".join(parts)
-            return ".".join(parts), ".".join(parts[:-1])
+            parts = path.relative_to(root.resolve()).with_suffix("").parts
+            return ".".join(parts[:-1])  # a package's __init__ and its modules: the package itself
     raise ValueError(f"{path} is under none of {roots}")
 
 
@@ -91,7 +88,7 @@ def imported_files(code: str, roots: list[Path]) -> set[Path]:
             path = _module_file(name, roots)
             if path is not None and path not in found:
                 found.add(path)
-                pending.append((path.read_text(encoding="utf-8"), _module_name(path, roots)[1]))
+                pending.append((path.read_text(encoding="utf-8"), _package_of(path, roots)))
     return found
 
 
