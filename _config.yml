@@ -30,6 +30,7 @@ repository:
 sphinx:
   local_extensions:
     offline_mathjax: book/_ext
+    page_downloads: book/_ext   # chapter pages offer the executed notebook, not the .md source
     code_inputs: book/_ext      # a page executes again when code it imports changes
   config:
     html_show_copyright: true

@@ -10,6 +10,7 @@ from html import unescape
 
 import nbformat
 import pytest
+import yaml
 from bs4 import BeautifulSoup
 
 from autograder.notebooks import REPO, all_assignments
@@ -97,7 +98,7 @@ def test_chapter_math_is_rendered_by_the_local_mathjax(page):
 @pytest.mark.parametrize("page", [p.stem for p in CHAPTER_PAGES])
 def test_chapter_figures_were_computed_and_published(page):
     soup = BeautifulSoup((HTML / "book" / f"{page}.html").read_text(encoding="utf-8"), "html.parser")
-    images = [img["src"] for img in soup.find_all("img") if img.get("src", "").endswith(".png")]
+    images = [img["src"] for img in soup.find_all("img") if img.get("src", "").endswith((".png", ".svg"))]
     assert images, f"{page} shows no figure"
     for src in images:
         assert (HTML / "book" / src).resolve().is_file(), src
@@ -111,3 +112,152 @@ def test_chinese_terms_stand_beside_the_english_and_in_the_glossary():
         assert any(english in term.lower() and chinese in term for term in terms), (english, terms)
     intro = (HTML / "book" / "ch01_intro.html").read_text(encoding="utf-8")
     assert "策略" in intro and "glossary.html#term" in intro
+
+
+# --- Figures, navigation, downloads, glossary, notation (issues 12 and 13) ----------------------
+
+TOC = yaml.safe_load((REPO / "_toc.yml").read_text(encoding="utf-8"))
+TOC_FILES = [entry["file"] for part in TOC["parts"] for entry in part["chapters"]]
+READING_PAGES = [f for f in TOC_FILES if not f.startswith("book/exercises/") and f != "book/glossary"]
+CHAPTERS_WITH_EXERCISES = [f.split("/")[-1] for f in READING_PAGES
+                           if f"book/exercises/{f.split('/')[-1]}" in TOC_FILES]
+HASH_NAME = re.compile(r"^[0-9a-f]{16,}(\.\w+)?$")
+
+
+def _article(page):
+    soup = BeautifulSoup(page.read_text(encoding="utf-8"), "html.parser")
+    return soup.find("article") or soup
+
+
+def test_every_image_has_a_numbered_caption_and_alt_text_and_is_sharp():
+    from PIL import Image
+
+    problems, n_images = [], 0
+    for page in sorted(HTML.rglob("*.html")):
+        name = page.relative_to(HTML).as_posix()
+        for img in _article(page).find_all("img"):
+            n_images += 1
+            src = img.get("src", "")
+            alt = (img.get("alt") or "").strip()
+            figure = img.find_parent("figure")
+            caption = figure.find("figcaption") if figure is not None else None
+            number = caption.find(class_="caption-number") if caption is not None else None
+            if number is None or not re.match(r"Fig\. \d+(\.\d+)*", number.get_text(strip=True)):
+                problems.append(f"{name}: {src} has no numbered caption of ours")
+            if len(alt) < 30 or HASH_NAME.match(alt) or alt == src.rsplit("/", 1)[-1]:
+                problems.append(f"{name}: {src} has no alt text saying what it shows: {alt!r}")
+            if not src.endswith(".svg"):
+                # A PNG must carry twice the pixels of the text column (about 700 px; dpi = 200).
+                with Image.open(page.parent / src) as image:
+                    if image.width < 1300:
+                        problems.append(f"{name}: {src} is {image.width} px wide, not sharp on a phone")
+    assert n_images >= 14, f"only {n_images} images in the book: the scan found the figures?"
+    assert not problems, problems
+
+
+@pytest.mark.parametrize("chapter", CHAPTERS_WITH_EXERCISES)
+def test_each_chapter_ends_with_a_link_to_its_exercises(chapter):
+    sections = _article(HTML / "book" / f"{chapter}.html").find_all("section")
+    last = [s for s in sections if s.find_parent("section") is not None
+            and s.find_parent("section").find_parent("section") is None][-1]
+    links = [a.get("href", "") for a in last.find_all("a")]
+    assert any(href.split("#")[0] == f"exercises/{chapter}.html" for href in links), (
+        f"{chapter}'s last section does not link to its exercise page: {links}")
+
+
+@pytest.mark.parametrize("chapter", CHAPTERS_WITH_EXERCISES)
+def test_each_exercise_page_links_back_to_the_sections_it_practises(chapter):
+    exercise = _article(HTML / "book" / "exercises" / f"{chapter}.html")
+    back = [a["href"] for a in exercise.find_all("a", href=True) if a["href"].startswith(f"../{chapter}.html")]
+    assert f"../{chapter}.html" in back, f"exercise page {chapter} does not link back to its chapter"
+    chapter_ids = {tag.get("id") for tag in _article(HTML / "book" / f"{chapter}.html").find_all(id=True)}
+    anchors = [href.split("#", 1)[1] for href in back if "#" in href]
+    missing = [anchor for anchor in anchors if anchor not in chapter_ids]
+    assert not missing, f"exercise page {chapter} links to sections its chapter lacks: {missing}"
+
+
+@pytest.mark.parametrize("page", READING_PAGES)
+def test_reading_pages_offer_no_markdown_source_for_download(page):
+    html = (HTML / f"{page}.html").read_text(encoding="utf-8")
+    name = page.split("/")[-1]
+    assert not re.search(rf"_sources/book/{re.escape(name)}\.md", html), (
+        f"{page} offers its .md source, which imports solutions, for download")
+    executed = HTML / "_sources" / f"{page}.ipynb"
+    if f"_sources/{page}.ipynb" in html:
+        notebook = nbformat.read(executed, as_version=4)
+        outputs = [o for c in notebook.cells if c.cell_type == "code" for o in c.get("outputs", [])]
+        assert outputs, f"{executed} is offered as the executed page but holds no outputs"
+
+
+def _glossary_terms():
+    glossary = BeautifulSoup((HTML / "book" / "glossary.html").read_text(encoding="utf-8"), "html.parser")
+    return [(dt["id"], re.sub(r"\s*#$", "", dt.get_text(" ", strip=True))) for dt in glossary.find_all("dt")]
+
+
+def _prose(page) -> tuple[str, BeautifulSoup]:
+    """A page's running text (no code, math or outputs) and its article."""
+    article = _article(HTML / f"{page}.html")
+    links = BeautifulSoup(str(article), "html.parser")
+    for tag in article.select("div.cell_input, div.cell_output, pre, code, .math, script"):
+        tag.decompose()
+    return article.get_text(" "), links
+
+
+def test_every_glossary_term_is_linked_from_the_page_that_introduces_it():
+    # The page that introduces a term is the first page, in reading order, that names it or
+    # links to it. A term inside a longer glossary term ("sampling" in "Thompson sampling")
+    # does not count as a mention.
+    terms = _glossary_terms()
+    assert len(terms) > 50
+    pages = {page: _prose(page) for page in READING_PAGES}
+    english = {term_id: re.sub(r"\s*\(.*$", "", text).strip() for term_id, text in terms}
+    unlinked = []
+    for term_id, text in terms:
+        name = english[term_id]
+        longer = [other for other in english.values() if name.lower() in other.lower() and other != name]
+        pattern = re.compile(rf"(?<![\w-]){re.escape(name)}(?![\w-])", re.IGNORECASE)
+        link = re.compile(rf"glossary\.html#{re.escape(term_id)}$")
+        for page in READING_PAGES:
+            prose, article = pages[page]
+            for other in longer:
+                prose = re.sub(re.escape(other), " ", prose, flags=re.IGNORECASE)
+            linked = article.find("a", href=link) is not None
+            if linked or pattern.search(prose):
+                if not linked:
+                    unlinked.append(f"{text} (introduced in {page})")
+                break
+        else:
+            unlinked.append(f"{text} (no page names it)")
+    assert not unlinked, f"glossary terms not linked from the page that introduces them: {unlinked}"
+
+
+# Forms of the notation the course retired for Sutton & Barto's (v_pi, q_pi, v_*, q_*, G_{t:t+n}).
+RETIRED = {
+    r"[vq]\^\\pi": "v^\\pi / q^\\pi (write v_\\pi, q_\\pi)",
+    r"[vq]\^\{\\pi": "v^{\\pi...} (write v_{\\pi...})",
+    r"[vq]\^\*": "v^* / q^* (write v_*, q_*)",
+    r"\\pi\^\*": "\\pi^* (write \\pi_*)",
+    r"(?<![\w\\])S\(s\)": "S(s) for the sum of returns (it clashes with S_t)",
+    r"q_t\^\{?\(n\)": "q_t^{(n)} (write G_{t:t+n})",
+}
+N_STEP_OLD = re.compile(r"G_(?:t|\{t\+1\})\^\{?\(")   # G_t^{(n)}: shown once beside G_{t:t+n}
+
+
+def _sources():
+    pages = [REPO / f"{f}.md" for f in READING_PAGES + ["book/glossary"]]
+    notebooks = sorted((REPO / "notebooks").glob("*/*.ipynb"))
+    return [p for p in pages + notebooks if p.is_file()]
+
+
+@pytest.mark.parametrize("path", _sources(), ids=lambda p: p.relative_to(REPO).as_posix())
+def test_pages_and_notebooks_use_one_notation(path):
+    text = path.read_text(encoding="utf-8")
+    if path.suffix == ".ipynb":
+        text = "\n".join(c.source for c in nbformat.read(path, as_version=4).cells)
+    found = [f"{meaning}: {m.group(0)!r}" for pattern, meaning in RETIRED.items()
+             for m in re.finditer(pattern, text)]
+    assert not found, f"{path.relative_to(REPO)} uses retired notation: {found}"
+    old_n_step = N_STEP_OLD.findall(text)
+    assert len(old_n_step) <= 1, (
+        f"{path.relative_to(REPO)} writes the n-step return as G_t^(n) {len(old_n_step)} times; "
+        "name it once beside G_{t:t+n} and then use G_{t:t+n}")

@@ -193,3 +193,116 @@ def test_regret_check_fails_with_a_swapped_beta_update(monkeypatch):
     monkeypatch.setattr(bandit_figures, "ThompsonAgent", SwappedUpdate)
     with pytest.raises(AssertionError, match="Thompson"):
         check_regret(bandit_figures.regret_curves(seed=SEED, n_runs=500, n_steps=5000))
+
+
+# --- Chapter 4: the windy gridworld (Example 6.5) and cliff walking (Example 6.6) ------------
+#
+# Sutton & Barto (2018), section 6.4 (Figure 6.3, Example 6.5) and section 6.5 (Example 6.6,
+# Figure 6.4), with epsilon = 0.1 and alpha = 0.5. Spreads: the standard error of our run
+# average, measured on seeds 0-2 with ``solutions.td_figures`` (rerun to refresh them).
+
+import gymnasium as gym  # noqa: E402
+
+import rlcourse  # noqa: E402,F401  (registers the course environments)
+from solutions import td_control, td_figures  # noqa: E402
+from solutions.dp import exact_policy_value  # noqa: E402
+
+READ_RETURN = 5.0    # Figure 6.4's curves can be read to about +-5 (their own noise is that wide)
+READ_STEPS = 300     # Figure 6.3's time-step axis to about +-300 steps
+
+
+@pytest.fixture(scope="module")
+def windy():
+    return td_figures.table_of(gym.make("rlcourse/WindyGridworld-v0"))
+
+
+@pytest.fixture(scope="module")
+def cliff():
+    return td_figures.table_of(gym.make("CliffWalking-v1"))
+
+
+@pytest.mark.parametrize("env_id", ["rlcourse/WindyGridworld-v0", "CliffWalking-v1"])
+def test_the_tables_are_the_environments(env_id):
+    env = gym.make(env_id)
+    table = td_figures.table_of(env)
+    env.reset(seed=0)
+    unwrapped = env.unwrapped
+    for s in np.flatnonzero(~table.terminal):
+        for a in range(env.action_space.n):
+            if env_id.startswith("CliffWalking"):
+                unwrapped.s = int(s)
+            else:
+                unwrapped._state = int(s)
+            s2, r, terminated, truncated, _ = unwrapped.step(a)
+            assert (s2, r, terminated) == (table.next_state[s, a], table.reward[s, a],
+                                           table.terminal[s2]), (env_id, s, a)
+
+
+def check_cliff(runs, table):
+    """Example 6.6: online return per episode over episodes 100-500, and the greedy paths."""
+    plateau = {m: float(r.returns[:, 100:].mean()) for m, r in runs.items()}
+    # Book, Figure 6.4: Sarsa about -25, Q-learning about -50. Spread 0.4 (Sarsa), 0.35 (Q).
+    assert_near("Fig 6.4 Sarsa online return", plateau["sarsa"], -25, 0.4, READ_RETURN)
+    assert_near("Fig 6.4 Q-learning online return", plateau["q_learning"], -50, 0.35, READ_RETURN)
+    greedy = {m: td_figures.greedy_returns(table, r.q)[0] for m, r in runs.items()}
+    # Book: Q-learning learns the optimal path along the cliff (13 steps), in every run here.
+    assert np.all(greedy["q_learning"] == -13), (
+        f"Fig 6.4 Q-learning greedy returns: {td_figures.outcome_counts(greedy['q_learning'])}")
+    # Book: Sarsa learns the safer path through the upper part of the grid. Its typical greedy
+    # path is the one along the top row (17 steps): 155 of 200 runs on seed 6.
+    counts = td_figures.outcome_counts(greedy["sarsa"])
+    assert max(counts, key=counts.get) == -17.0, f"Fig 6.4 Sarsa greedy returns: {counts}"
+
+
+def test_cliff_walking_against_figure_6_4(cliff):
+    check_cliff(td_figures.cliff_walking(cliff, 200, 500, np.random.default_rng(SEED)), cliff)
+
+
+def test_cliff_check_fails_for_sarsa_with_the_q_learning_target(cliff):
+    runs = td_figures.cliff_walking(cliff, 200, 500, np.random.default_rng(SEED))
+    with pytest.raises(AssertionError, match="Fig 6.4 Sarsa"):
+        check_cliff({"sarsa": runs["q_learning"], "q_learning": runs["q_learning"]}, cliff)
+
+
+def test_batched_sarsa_is_the_reference_sarsa(windy):
+    # The figures' lockstep learner against the exercise's ``sarsa``: time steps of the first
+    # 170 episodes on the windy gridworld. Reference: 20 runs, standard error 52 steps; batched:
+    # 100 runs, 22. Allowed: 4 standard errors of the difference, 4 * sqrt(52^2 + 22^2) = 226.
+    rng = np.random.default_rng(SEED)
+    env = gym.make("rlcourse/WindyGridworld-v0")
+    reference = np.mean([td_control.sarsa(env, 170, 0.5, 0.1, 1.0, rng).lengths.sum()
+                         for _ in range(20)])
+    batched = td_figures.batched_control(windy, "sarsa", 100, 170, 0.5, 0.1, rng).lengths.sum(axis=1)
+    assert abs(reference - batched.mean()) <= 226, (reference, batched.mean())
+    # Book, Figure 6.3: 170 episodes take about 8000 time steps. Spread 22.
+    assert_near("Fig 6.3 time steps of 170 episodes", batched.mean(), 8000, 22, READ_STEPS)
+
+
+def test_best_epsilon_greedy_windy_policy_takes_17_05_steps(windy):
+    # Value iteration on the epsilon-mixed MDP against policy iteration within the
+    # epsilon-greedy class (Sutton & Barto 5.4): evaluate exactly, make epsilon-greedy, repeat.
+    best = td_figures.best_epsilon_greedy_value(windy, 0.1)
+    mdp = windy.mdp()
+    q = np.zeros(windy.next_state.shape)
+    for _ in range(100):
+        v = exact_policy_value(mdp, td_figures.epsilon_greedy_probabilities(q, 0.1))
+        q_new = mdp.R + mdp.P @ v
+        if np.array_equal(q_new.argmax(axis=1), q.argmax(axis=1)) and _ > 0:
+            break
+        q = q_new
+    assert abs(best - v[windy.start]) < 1e-6, (best, v[windy.start])
+    # Book, Example 6.5: with epsilon-greedy exploration episodes average about 17 steps.
+    assert abs(-best - 17) < 0.1, best
+
+
+def test_windy_sarsa_plateaus_against_the_best_epsilon_greedy_policy(windy):
+    # Every policy Sarsa follows is epsilon-greedy, so its episodes average at least the best
+    # epsilon-greedy policy's 17.05 steps. Alpha 0.1, episodes 2000-3000 of 50 runs: 17.4 on the
+    # page's seed, standard error 0.06; allowed up to 0.6 above. Alpha 0.5, episodes 500-1000
+    # of 100 runs: 19.7, standard error 0.15; the gap to 17.05 must exceed 1.5 steps.
+    best = -td_figures.best_epsilon_greedy_value(windy, 0.1)
+    rng = np.random.default_rng(SEED)
+    slow = td_figures.batched_control(windy, "sarsa", 50, 3000, 0.1, 0.1, rng).lengths[:, 2000:].mean()
+    fast = td_figures.batched_control(windy, "sarsa", 100, 1000, 0.5, 0.1, rng).lengths[:, 500:].mean()
+    assert best - 4 * 0.06 <= slow <= best + 0.6, (slow, best)
+    assert fast - best > 1.5, (fast, best)

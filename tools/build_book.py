@@ -8,6 +8,7 @@ tests), generated into ``book/exercises/`` by the same instructor code that rele
 a class. The build treats every warning as an error and prints the page to open.
 """
 import argparse
+import re
 import shutil
 import subprocess
 import sys
@@ -18,10 +19,38 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
+import nbformat  # noqa: E402
+
 from autograder.course import Course  # noqa: E402
 
 EXERCISES = REPO / "book" / "exercises"
 BUILD = REPO / "_build"
+# A chapter page marks each section its exercises practise with a label
+# ``(practised-<assignment>-<slug>)=`` on the line above the section's heading.
+PRACTISED = re.compile(r"^\((practised-[\w-]+)\)=\n#+ (.+)$", re.MULTILINE)
+
+
+def backlinks(assignment: str) -> str | None:
+    """Markdown linking an exercise page back to its chapter and the sections it practises."""
+    page = REPO / "book" / f"{assignment}.md"
+    if not page.is_file():
+        return None
+    text = page.read_text(encoding="utf-8")
+    title = re.search(r"^# (.+)$", text, re.MULTILINE)
+    chapter = title.group(1) if title else assignment
+    sections = [f"[{heading}](#{label})" for label, heading in PRACTISED.findall(text)]
+    line = f"These exercises practise the chapter [{chapter}](../{assignment}.md)"
+    return line + (": " + "; ".join(sections) + "." if sections else ".")
+
+
+def add_backlinks(notebook: Path, assignment: str) -> None:
+    """Insert the back-links as the second cell (after the notebook's title)."""
+    text = backlinks(assignment)
+    if text is None:
+        return
+    nb = nbformat.read(notebook, as_version=4)
+    nb.cells.insert(1, nbformat.v4.new_markdown_cell(text))
+    nbformat.write(nb, notebook)
 
 
 def write_exercise_pages() -> list[Path]:
@@ -34,6 +63,7 @@ def write_exercise_pages() -> list[Path]:
             for notebook in sorted(course.release(assignment).glob("*.ipynb")):
                 target = EXERCISES / f"{assignment}.ipynb"
                 shutil.copyfile(notebook, target)
+                add_backlinks(target, assignment)
                 written.append(target)
     return written
 
