@@ -95,15 +95,13 @@ def sample_previous(model, rng):
     1 / (number of observed states * number of actions tried in its state)).
 
     Args:
-        model: the TabularModel (at least one pair tried).
+        model: the TabularModel (at least one pair tried; numpy raises ValueError otherwise).
         rng: numpy Generator, the only source of randomness.
 
     Returns:
         (state, action), two ints.
     """
     states = np.flatnonzero(model.tried.any(axis=1))
-    if states.size == 0:
-        raise ValueError("the model holds no observed pair yet: nothing to plan from")
     state = int(states[rng.integers(states.size)])
     actions = np.flatnonzero(model.tried[state])
     return state, int(actions[rng.integers(actions.size)])
@@ -191,20 +189,17 @@ def maximum_likelihood_model(counts, reward_sums):
 
     Args:
         counts: int array (S, A, S), N(s, a, s').
-        reward_sums: float array (S, A), the sum of the rewards observed after (s, a).
+        reward_sums: float array (S, A), the sum of the rewards observed after (s, a) (0 where
+            N(s, a) = 0).
 
     Returns:
         (P, R): float arrays of shapes (S, A, S) (every row sums to 1) and (S, A).
     """
-    counts = np.asarray(counts, dtype=float)
-    visits = counts.sum(axis=2)
-    seen = visits > 0
-    safe = np.where(seen, visits, 1.0)
-    P = counts / safe[:, :, None]
-    n_states = counts.shape[0]
-    stay = np.broadcast_to(np.eye(n_states)[:, None, :], counts.shape)
-    P = np.where(seen[:, :, None], P, stay)
-    R = np.where(seen, np.asarray(reward_sums, dtype=float) / safe, 0.0)
+    counts = np.asarray(counts)
+    visits = counts.sum(axis=2)  # N(s, a), shape (S, A)
+    stay = (visits == 0)[:, :, None] * np.eye(len(counts))[:, None, :]  # P(s | s, a) = 1 if never tried
+    P = counts / np.maximum(visits, 1)[:, :, None] + stay
+    R = reward_sums / np.maximum(visits, 1)  # the reward sums of pairs never tried are 0
     return P, R
 
 

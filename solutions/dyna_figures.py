@@ -73,6 +73,7 @@ def run_dyna(maze: dyna_maze.MazeEnv, n_runs, n, alpha, gamma, epsilon, rng, n_e
     length = np.zeros(n_runs, dtype=np.int64)
     rewards = np.zeros((n_runs, n_steps or 0))
     live = np.ones(n_runs, dtype=bool)
+    flat_q, q_rows = q.reshape(-1), q.reshape(-1, n_actions)  # views of q
     t = 0
     while live.any() if n_steps is None else t < n_steps:
         next_table, reward_table = tables[1 if switch is not None and t >= switch else 0]
@@ -101,18 +102,18 @@ def run_dyna(maze: dyna_maze.MazeEnv, n_runs, n, alpha, gamma, epsilon, rng, n_e
                 a = _choice(tried[runs[:, None], s], rng)
             else:
                 a = rng.integers(n_actions, size=(n_runs, n))
-            # The model does not change while planning: look all n pairs up at once.
-            pair = (runs[:, None] * n_states + s) * n_actions + a  # flat index into (runs, S, A)
-            r = model_reward.ravel()[pair]
+            # The model does not change while planning: look all n pairs up at once, as (n, runs)
+            # arrays, so that the j-th planning update of every run reads one contiguous row.
+            pair = ((runs[:, None] * n_states + s) * n_actions + a).T  # flat index into (runs, S, A)
+            r = model_reward.ravel().take(pair)
             if kappa is not None:
-                r = r + kappa * np.sqrt(t - last.ravel()[pair])
-            rows = runs[:, None] * n_states + model_next.ravel()[pair]  # (run, S') into (runs * S, A)
-            keep = gamma * ~model_term.ravel()[pair]
-            flat_q, q_rows = q.reshape(-1), q.reshape(-1, n_actions)
+                r = r + kappa * np.sqrt(t - last.ravel().take(pair))
+            rows = runs * n_states + model_next.ravel().take(pair)  # (run, S') into (runs * S, A)
+            keep = gamma * ~model_term.ravel().take(pair)
             for j in range(n):
-                index = pair[:, j]
-                target = r[:, j] + keep[:, j] * q_rows[rows[:, j]].max(axis=1)
-                flat_q[index] += step * (target - flat_q[index])
+                old = flat_q.take(pair[j])
+                target = r[j] + keep[j] * q_rows.take(rows[j], axis=0).max(axis=1)
+                flat_q.put(pair[j], old + step * (target - old))  # one pair per run: no clashes
         if n_steps is not None:
             rewards[:, t - 1] = reward
         length += 1
@@ -193,3 +194,34 @@ def certainty_equivalence_errors(sizes, n_runs, gamma, seed):
             value_error[i, run] = np.max(np.abs(v_hat - v_star))
             policy_loss[i, run] = np.max(v_star - dp.exact_policy_value(mdp, pi_hat))
     return {"sizes": np.asarray(sizes), "value_error": value_error, "policy_loss": policy_loss}
+
+
+# The values the figures are compared with, and the spread of ours. The independent values are
+# those quoted in issue 16 (another implementation: first episode whose mean over 30 runs is
+# below 20 steps, 29 / 6 / 3 for n = 0 / 5 / 50; cumulative reward at the last step, 20 runs);
+# Sutton & Barto (2018) section 8.2 says n = 50 is near-optimal by the third episode, n = 5 by
+# about the fifth and n = 0 by about the 25th. SPREAD is the standard deviation of our statistic
+# over seeds 0-6 at the figures' run counts (28.0 +- 1.0 / 5.86 +- 0.38 / 3.0 +- 0 episodes;
+# blocking 83.9 +- 8.2 and 133.1 +- 2.7, shortcut 286.9 +- 2.7 and 365.1 +- 1.4).
+REFERENCE_FIRST = {0: 29, 5: 6, 50: 3}
+SPREAD_FIRST = {0: 1.0, 5: 0.38, 50: 0.0}
+REFERENCE_REWARD = {"blocking": {"Dyna-Q": 81.0, "Dyna-Q+": 140.0}, "shortcut": {"Dyna-Q": 299.0, "Dyna-Q+": 365.0}}
+SPREAD_REWARD = {"blocking": {"Dyna-Q": 8.2, "Dyna-Q+": 2.7}, "shortcut": {"Dyna-Q": 2.7, "Dyna-Q+": 1.4}}
+READ_REWARD = 5.0  # "about": the independent values are rounded and read from a run
+
+
+def compare_with_reference(lengths, blocking, shortcut):
+    """Rows (what, ours, reference, tolerance) for the figures' numbers.
+
+    First episodes: 4 spreads plus one episode (the values are whole episodes). Cumulative
+    rewards: the reference is one 20-run mean of another implementation, so the difference of
+    the two means has standard deviation sqrt(2) * SPREAD; 4 of those plus READ_REWARD.
+    """
+    rows = [(f"first episode below 20 steps, n = {n}", first_episode_below(lengths[n]),
+             REFERENCE_FIRST[n], 4 * SPREAD_FIRST[n] + 1) for n in (0, 5, 50)]
+    for maze, result in (("blocking", blocking), ("shortcut", shortcut)):
+        for algorithm in ("Dyna-Q", "Dyna-Q+"):
+            rows.append((f"{maze} maze, {algorithm}, cumulative reward at the end",
+                         float(result[algorithm][:, -1].mean()), REFERENCE_REWARD[maze][algorithm],
+                         4 * np.sqrt(2) * SPREAD_REWARD[maze][algorithm] + READ_REWARD))
+    return rows

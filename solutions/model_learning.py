@@ -175,3 +175,26 @@ def mpc_episode(step, seed, n_candidates=200, horizon=15, episode_length=200, rn
         total += float(reward)
         done = terminated or truncated
     return total
+
+
+def pendulum_experiment(seed=0, n_train_episodes=20, n_fit_steps=1500, horizon=50, n_mpc_episodes=3):
+    """The page's experiment: fit the model on random data, measure its h-step errors on fresh
+    random trajectories, and control with random-shooting MPC.
+
+    Returns:
+        dict: "loss" (n_fit_steps,), the training loss; "errors_learned" and "errors_true" (horizon,),
+        the mean h-step error of the learned and the true model on 4 random trajectories;
+        "returns" {"random", "true model", "learned model"}: arrays of n_mpc_episodes returns.
+    """
+    data = random_transitions(n_train_episodes, seed=seed)
+    net = dynamics_net(64, seed=seed)
+    loss = fit_dynamics(net, data, n_fit_steps, seed=seed)
+    obs, actions, next_obs, _ = (x.numpy().astype(float) for x in random_transitions(4, seed=seed + 1))
+    obs = obs.reshape(4, 200, 3)
+    trajectories = np.concatenate([obs[:, :horizon], next_obs.reshape(4, 200, 3)[:, horizon - 1:horizon]], axis=1)
+    plans = actions.reshape(4, 200, 1)[:, :horizon]
+    learned = learned_step(net)
+    returns = {name: np.array([mpc_episode(step, seed=1000 + seed * 100 + e) for e in range(n_mpc_episodes)])
+               for name, step in (("random", None), ("true model", pendulum_step), ("learned model", learned))}
+    return {"loss": loss, "errors_learned": multi_step_errors(learned, trajectories, plans),
+            "errors_true": multi_step_errors(pendulum_step, trajectories, plans), "returns": returns}
