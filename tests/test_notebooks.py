@@ -84,6 +84,7 @@ def test_audit_reports_each_kind_of_problem(problem, tmp_path):
     assert result.returncode == 1 and problem in result.stdout, result.stdout
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("assignment", ASSIGNMENTS, ids=lambda a: a.name)
 def test_test_cells_have_points_and_are_locked(assignment):
     cells = [c.metadata.get("nbgrader", {}) for c in _built(assignment.name)[0].cells]
@@ -96,6 +97,7 @@ def test_test_cells_have_points_and_are_locked(assignment):
 HIDDEN = 'check_close(_answer(1), 2.0, "_answer(1)")'
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("assignment", ASSIGNMENTS, ids=lambda a: a.name)
 def test_hidden_tests_hold_no_expected_value(assignment):
     """The notebook's hidden regions only report; every check is in the verdicts file."""
