@@ -3,7 +3,7 @@ title: "Reinforcement Learning from First Principles"
 author: "The RL course team"
 copyright: "2026"
 only_build_toc_files: true
-exclude_patterns: [_build, .venv, .git, .ci, .pytest_cache, "**/.pytest_cache", "**.ipynb_checkpoints", notebooks, tests, benchmarks, tools,
+exclude_patterns: [_build, .venv, ".venv-*", .git, .ci, .pytest_cache, "**/.pytest_cache", "**.ipynb_checkpoints", notebooks, tests, benchmarks, tools,
                    solutions, autograder, rlcourse, README.md]
 
 execute:

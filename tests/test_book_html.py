@@ -129,11 +129,12 @@ def _article(page):
     return soup.find("article") or soup
 
 
+@pytest.mark.slow
 def test_every_image_has_a_numbered_caption_and_alt_text_and_is_sharp():
     from PIL import Image
 
     problems, n_images = [], 0
-    for page in sorted(HTML.rglob("*.html")):
+    for page in [HTML / f"{f}.html" for f in TOC_FILES]:
         name = page.relative_to(HTML).as_posix()
         for img in _article(page).find_all("img"):
             n_images += 1
@@ -155,6 +156,7 @@ def test_every_image_has_a_numbered_caption_and_alt_text_and_is_sharp():
     assert not problems, problems
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("chapter", CHAPTERS_WITH_EXERCISES)
 def test_each_chapter_ends_with_a_link_to_its_exercises(chapter):
     sections = _article(HTML / "book" / f"{chapter}.html").find_all("section")
@@ -165,6 +167,7 @@ def test_each_chapter_ends_with_a_link_to_its_exercises(chapter):
         f"{chapter}'s last section does not link to its exercise page: {links}")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("chapter", CHAPTERS_WITH_EXERCISES)
 def test_each_exercise_page_links_back_to_the_sections_it_practises(chapter):
     exercise = _article(HTML / "book" / "exercises" / f"{chapter}.html")
@@ -176,6 +179,7 @@ def test_each_exercise_page_links_back_to_the_sections_it_practises(chapter):
     assert not missing, f"exercise page {chapter} links to sections its chapter lacks: {missing}"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("page", READING_PAGES)
 def test_reading_pages_offer_no_markdown_source_for_download(page):
     html = (HTML / f"{page}.html").read_text(encoding="utf-8")
@@ -203,6 +207,7 @@ def _prose(page) -> tuple[str, BeautifulSoup]:
     return article.get_text(" "), links
 
 
+@pytest.mark.slow
 def test_every_glossary_term_is_linked_from_the_page_that_introduces_it():
     # The page that introduces a term is the first page, in reading order, that names it or
     # links to it. A term inside a longer glossary term ("sampling" in "Thompson sampling")
@@ -229,35 +234,3 @@ def test_every_glossary_term_is_linked_from_the_page_that_introduces_it():
         else:
             unlinked.append(f"{text} (no page names it)")
     assert not unlinked, f"glossary terms not linked from the page that introduces them: {unlinked}"
-
-
-# Forms of the notation the course retired for Sutton & Barto's (v_pi, q_pi, v_*, q_*, G_{t:t+n}).
-RETIRED = {
-    r"[vq]\^\\pi": "v^\\pi / q^\\pi (write v_\\pi, q_\\pi)",
-    r"[vq]\^\{\\pi": "v^{\\pi...} (write v_{\\pi...})",
-    r"[vq]\^\*": "v^* / q^* (write v_*, q_*)",
-    r"\\pi\^\*": "\\pi^* (write \\pi_*)",
-    r"(?<![\w\\])S\(s\)": "S(s) for the sum of returns (it clashes with S_t)",
-    r"q_t\^\{?\(n\)": "q_t^{(n)} (write G_{t:t+n})",
-}
-N_STEP_OLD = re.compile(r"G_(?:t|\{t\+1\})\^\{?\(")   # G_t^{(n)}: shown once beside G_{t:t+n}
-
-
-def _sources():
-    pages = [REPO / f"{f}.md" for f in READING_PAGES + ["book/glossary"]]
-    notebooks = sorted((REPO / "notebooks").glob("*/*.ipynb"))
-    return [p for p in pages + notebooks if p.is_file()]
-
-
-@pytest.mark.parametrize("path", _sources(), ids=lambda p: p.relative_to(REPO).as_posix())
-def test_pages_and_notebooks_use_one_notation(path):
-    text = path.read_text(encoding="utf-8")
-    if path.suffix == ".ipynb":
-        text = "\n".join(c.source for c in nbformat.read(path, as_version=4).cells)
-    found = [f"{meaning}: {m.group(0)!r}" for pattern, meaning in RETIRED.items()
-             for m in re.finditer(pattern, text)]
-    assert not found, f"{path.relative_to(REPO)} uses retired notation: {found}"
-    old_n_step = N_STEP_OLD.findall(text)
-    assert len(old_n_step) <= 1, (
-        f"{path.relative_to(REPO)} writes the n-step return as G_t^(n) {len(old_n_step)} times; "
-        "name it once beside G_{t:t+n} and then use G_{t:t+n}")

@@ -241,7 +241,8 @@ def test_the_tables_are_the_environments(env_id):
 def check_cliff(runs, table):
     """Example 6.6: online return per episode over episodes 100-500, and the greedy paths."""
     plateau = {m: float(r.returns[:, 100:].mean()) for m, r in runs.items()}
-    # Book, Figure 6.4: Sarsa about -25, Q-learning about -50. Spread 0.4 (Sarsa), 0.35 (Q).
+    # Book, Figure 6.4: Sarsa about -25, Q-learning about -50. Spread 0.4 (Sarsa), 0.35 (Q):
+    # the largest standard error of seeds 0-2 at 100 runs (200 runs here, so an upper bound).
     assert_near("Fig 6.4 Sarsa online return", plateau["sarsa"], -25, 0.4, READ_RETURN)
     assert_near("Fig 6.4 Q-learning online return", plateau["q_learning"], -50, 0.35, READ_RETURN)
     greedy = {m: td_figures.greedy_returns(table, r.q)[0] for m, r in runs.items()}
@@ -254,16 +255,19 @@ def check_cliff(runs, table):
     assert max(counts, key=counts.get) == -17.0, f"Fig 6.4 Sarsa greedy returns: {counts}"
 
 
+@pytest.mark.slow
 def test_cliff_walking_against_figure_6_4(cliff):
     check_cliff(td_figures.cliff_walking(cliff, 200, 500, np.random.default_rng(SEED)), cliff)
 
 
+@pytest.mark.slow
 def test_cliff_check_fails_for_sarsa_with_the_q_learning_target(cliff):
     runs = td_figures.cliff_walking(cliff, 200, 500, np.random.default_rng(SEED))
     with pytest.raises(AssertionError, match="Fig 6.4 Sarsa"):
         check_cliff({"sarsa": runs["q_learning"], "q_learning": runs["q_learning"]}, cliff)
 
 
+@pytest.mark.slow
 def test_batched_sarsa_is_the_reference_sarsa(windy):
     # The figures' lockstep learner against the exercise's ``sarsa``: time steps of the first
     # 170 episodes on the windy gridworld. Reference: 20 runs, standard error 52 steps; batched:
@@ -295,14 +299,69 @@ def test_best_epsilon_greedy_windy_policy_takes_17_05_steps(windy):
     assert abs(-best - 17) < 0.1, best
 
 
+@pytest.mark.slow
 def test_windy_sarsa_plateaus_against_the_best_epsilon_greedy_policy(windy):
     # Every policy Sarsa follows is epsilon-greedy, so its episodes average at least the best
-    # epsilon-greedy policy's 17.05 steps. Alpha 0.1, episodes 2000-3000 of 50 runs: 17.4 on the
-    # page's seed, standard error 0.06; allowed up to 0.6 above. Alpha 0.5, episodes 500-1000
-    # of 100 runs: 19.7, standard error 0.15; the gap to 17.05 must exceed 1.5 steps.
+    # epsilon-greedy policy's 17.05 steps. Alpha 0.1, episodes 2000-3000 of 50 runs: 17.36-17.39
+    # on seeds 0-2, standard error 0.03; allowed: 4 standard errors below 17.05 up to 0.6 above.
+    # Alpha 0.5, episodes 500-1000 of 100 runs: 19.5-19.7, standard error 0.07; the gap to 17.05
+    # must exceed 1.5 steps (ours about 2.5, more than 30 standard errors).
     best = -td_figures.best_epsilon_greedy_value(windy, 0.1)
     rng = np.random.default_rng(SEED)
     slow = td_figures.batched_control(windy, "sarsa", 50, 3000, 0.1, 0.1, rng).lengths[:, 2000:].mean()
     fast = td_figures.batched_control(windy, "sarsa", 100, 1000, 0.5, 0.1, rng).lengths[:, 500:].mean()
-    assert best - 4 * 0.06 <= slow <= best + 0.6, (slow, best)
+    assert best - 4 * 0.03 <= slow <= best + 0.6, (slow, best)
     assert fast - best > 1.5, (fast, best)
+
+
+# --- One notation (issue 12, item 16): the pages and the notebooks --------------------------
+
+import re  # noqa: E402
+
+import nbformat  # noqa: E402
+import yaml  # noqa: E402
+
+from autograder.notebooks import REPO  # noqa: E402
+
+# Forms of the notation the course retired for Sutton & Barto's (v_pi, q_pi, v_*, q_*, G_{t:t+n}).
+RETIRED = {
+    r"[vq]\^\\pi": "v^\\pi / q^\\pi (write v_\\pi, q_\\pi)",
+    r"[vq]\^\{\\pi": "v^{\\pi...} (write v_{\\pi...})",
+    r"[vq]\^\*": "v^* / q^* (write v_*, q_*)",
+    r"\\pi\^\*": "\\pi^* (write \\pi_*)",
+    r"(?<![\w\\])S\(s\)": "S(s) for the sum of returns (it clashes with S_t)",
+    r"q_t\^\{?\(n\)": "q_t^{(n)} (write G_{t:t+n})",
+}
+N_STEP_OLD = re.compile(r"G_(?:t|\{t\+1\})\^\{?\(")   # G_t^{(n)}: shown once beside G_{t:t+n}
+
+
+def _sources():
+    toc = yaml.safe_load((REPO / "_toc.yml").read_text(encoding="utf-8"))
+    files = [entry["file"] for part in toc["parts"] for entry in part["chapters"]]
+    pages = [REPO / f"{f}.md" for f in files if not f.startswith("book/exercises/")]
+    notebooks = sorted((REPO / "notebooks").glob("*/*.ipynb"))
+    return [p for p in pages + notebooks if p.is_file()]
+
+
+@pytest.mark.parametrize("path", _sources(), ids=lambda p: p.relative_to(REPO).as_posix())
+def test_pages_and_notebooks_use_one_notation(path):
+    text = path.read_text(encoding="utf-8")
+    if path.suffix == ".ipynb":
+        text = "\n".join(c.source for c in nbformat.read(path, as_version=4).cells)
+    found = [f"{meaning}: {m.group(0)!r}" for pattern, meaning in RETIRED.items()
+             for m in re.finditer(pattern, text)]
+    assert not found, f"{path.relative_to(REPO)} uses retired notation: {found}"
+    old_n_step = N_STEP_OLD.findall(text)
+    assert len(old_n_step) <= 1, (
+        f"{path.relative_to(REPO)} writes the n-step return as G_t^(n) {len(old_n_step)} times; "
+        "name it once beside G_{t:t+n} and then use G_{t:t+n}")
+
+
+def test_the_notation_scan_catches_every_retired_form():
+    samples = ["v^\\pi(s)", "q^{\\pi'}(s, a)", "v^*(s)", "q^*(s, a)", "\\pi^*", "S(s) \\leftarrow S(s) + G_t",
+               "q_t^{(n)}"]
+    for sample in samples:
+        assert any(re.search(pattern, sample) for pattern in RETIRED), sample
+    for fine in ["v_\\pi(s)", "q_{\\pi'}(s, a)", "v_*", "\\pi_*", "V(S_t)", "G_{t:t+n}", "T^* v", "T^\\pi v"]:
+        assert not any(re.search(pattern, fine) for pattern in RETIRED), fine
+    assert len(N_STEP_OLD.findall("G_t^{(n)} and G_{t+1}^{(n-1)}")) == 2

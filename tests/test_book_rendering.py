@@ -1,11 +1,17 @@
 """The book's math renders in a real browser with no network: headless Chromium loads each
-chapter from disk, MathJax (served by the build) typesets it, and no formula fails."""
+chapter from disk, MathJax (served by the build) typesets it, and no formula fails. Every display
+equation fits the text column on a 1280 px screen; the count that does not at 390 px (a phone)
+is printed."""
+import json
 import os
+import re
 import shutil
 import subprocess
 import tempfile
+import time
 
 import pytest
+import websocket
 
 from autograder.notebooks import REPO
 
@@ -48,3 +54,109 @@ def test_every_formula_is_typeset_offline(chapter):
     assert dom.count("<mjx-container") >= formulas, "MathJax did not typeset every formula"
     assert 'data-mml-node="merror"' not in dom.replace('g[data-mml-node="merror"]', ""), (
         "a formula failed to parse (MathJax shows it in red)")
+
+
+# --- Display equations fit the text column (issue 13) ------------------------------------------
+
+class DevTools:
+    """Headless Chromium driven over the DevTools protocol (no network, as above)."""
+
+    def __init__(self, profile):
+        self.process = subprocess.Popen(
+            [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
+             "--disable-background-networking", "--disable-component-update", "--disable-sync",
+             "--host-resolver-rules=MAP * ~NOTFOUND", f"--user-data-dir={profile}",
+             "--remote-debugging-port=0", "about:blank"],
+            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        for line in self.process.stderr:
+            match = re.search(r"DevTools listening on (ws://\S+)", line)
+            if match:
+                break
+        else:
+            raise RuntimeError("Chromium did not open its DevTools socket")
+        self.socket = websocket.create_connection(match.group(1), timeout=120)
+        self.last_id = 0
+
+    def call(self, method, session=None, **params):
+        self.last_id += 1
+        message = {"id": self.last_id, "method": method, "params": params}
+        if session:
+            message["sessionId"] = session
+        self.socket.send(json.dumps(message))
+        while True:
+            reply = json.loads(self.socket.recv())
+            if reply.get("id") == self.last_id:
+                if "error" in reply:
+                    raise RuntimeError(f"{method}: {reply['error']}")
+                return reply["result"]
+
+    def evaluate(self, url, width, expression):
+        """Open ``url`` in a viewport ``width`` px wide and return ``expression``'s value."""
+        target = self.call("Target.createTarget", url="about:blank")["targetId"]
+        session = self.call("Target.attachToTarget", targetId=target, flatten=True)["sessionId"]
+        self.call("Emulation.setDeviceMetricsOverride", session, width=width, height=900,
+                  deviceScaleFactor=1, mobile=width < 600)
+        self.call("Page.navigate", session, url=url)
+        for _ in range(600):
+            state = self.call("Runtime.evaluate", session, expression="document.readyState",
+                              returnByValue=True)["result"].get("value")
+            if state == "complete":
+                break
+            time.sleep(0.1)
+        result = self.call("Runtime.evaluate", session, expression=expression, awaitPromise=True,
+                           returnByValue=True)
+        self.call("Target.closeTarget", targetId=target)
+        return result["result"]["value"]
+
+    def close(self):
+        self.socket.close()
+        self.process.kill()
+        self.process.wait()
+
+
+# Every typeset display equation: its width and the width of the column it sits in (div.math).
+MEASURE_EQUATIONS = r"""
+(async () => {
+  await MathJax.startup.promise;
+  return Array.from(document.querySelectorAll('mjx-container[display="true"]')).map(c => ({
+    width: c.querySelector('svg').getBoundingClientRect().width,
+    column: c.parentElement.clientWidth}));
+})()
+"""
+
+
+@pytest.fixture(scope="module")
+def devtools():
+    with tempfile.TemporaryDirectory() as profile:
+        browser = DevTools(profile)
+        yield browser
+        browser.close()
+
+
+def _math_pages():
+    return [p for p in sorted((HTML / "book").glob("*.html"))
+            if 'class="math' in p.read_text(encoding="utf-8")] if HTML.is_dir() else []
+
+
+@pytest.mark.slow
+def test_display_equations_fit_the_column_at_1280_px_and_are_counted_at_390(devtools, capsys):
+    pages = _math_pages()
+    assert pages, "no page with math in the built book"
+    too_wide, counts = [], {}
+    for width in (1280, 390):
+        total = wide = 0
+        for page in pages:
+            equations = devtools.evaluate(page.as_uri(), width, MEASURE_EQUATIONS)
+            total += len(equations)
+            for i, eq in enumerate(equations):
+                if eq["width"] > eq["column"] + 1:  # 1 px for rounding
+                    wide += 1
+                    if width == 1280:
+                        too_wide.append(f"{page.stem} equation {i + 1}: {eq['width']:.0f} px "
+                                        f"in a {eq['column']} px column")
+        counts[width] = (wide, total)
+    with capsys.disabled():
+        for width, (wide, total) in counts.items():
+            print(f"\ndisplay equations wider than the column at {width} px: {wide} of {total}")
+    assert counts[1280][1] > 50, "too few display equations measured: did MathJax typeset them?"
+    assert not too_wide, f"display equations wider than the text column at 1280 px: {too_wide}"
