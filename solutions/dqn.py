@@ -143,7 +143,7 @@ def q_taken(q_net, observations, actions):
     Args:
         q_net: torch module mapping (B, *obs_shape) to (B, n_actions).
         observations: tensor (B, *obs_shape).
-        actions: int64 tensor (B,).
+        actions: integer tensor (B,) (int64 or int32).
 
     Returns:
         tensor (B,), differentiable with respect to q_net's parameters.
@@ -364,49 +364,89 @@ def make_env(config: DQNConfig):
     return gym.make(config.env_id, **kwargs)
 
 
-def train_dqn(config: DQNConfig, seed: int, dtype=torch.float32) -> DQNRun:
-    """DQN (or Double DQN) with experience replay and a target network, on one seed.
+def dqn_learn(env, q_net, target_net, optimizer, config, rng, seed=None, on_step=None):
+    """The DQN training loop, assembled from the parts above; returns what it stored.
 
-    The seed fixes everything: the initial weights (``torch.manual_seed(seed)``), the numpy
-    Generator for exploration and sampling (``default_rng(seed)``), the first reset of the
-    training environment (``seed``) and of the evaluation environment (``seed + 10_000``).
+    For t = 1 .. config.total_steps: act epsilon-greedily (``epsilon_greedy_q`` with
+    epsilon = ``linear_epsilon(t - 1, config.epsilon_start, config.epsilon_end,
+    config.epsilon_decay_steps)``), step the environment, store the transition (with
+    ``terminated`` only: a time limit is not a terminal state), reset when the episode ends
+    (``terminated or truncated``). Once t > config.learning_starts, every config.train_every
+    steps: ``train_step`` on a ``sample_batch`` of config.batch_size (Double DQN if
+    config.double), then, if config.tau is set, a ``soft_update``. Without tau, a ``hard_update``
+    every config.target_every steps. The target network must start as a copy of q_net.
+
+    Args:
+        env: gymnasium environment with Box observations and Discrete actions.
+        q_net, target_net: torch modules of the same architecture.
+        optimizer: torch optimizer over q_net's parameters.
+        config: DQNConfig.
+        rng: numpy Generator for exploration and sampling.
+        seed: passed to the first ``env.reset``.
+        on_step: None, or a function called with t after each step (for evaluations).
+
+    Returns:
+        (episode_returns, buffer): the undiscounted return of each finished episode (a list of
+        floats) and the ReplayBuffer (capacity config.buffer_size, observations of q_net's dtype).
     """
-    torch.manual_seed(seed)
-    rng = np.random.default_rng(seed)
-    env, eval_env = make_env(config), make_env(config)
-    obs_shape, n_actions = env.observation_space.shape, int(env.action_space.n)
-    q_net = mlp([int(np.prod(obs_shape)), *config.hidden, n_actions], dtype=dtype)
-    target_net = mlp([int(np.prod(obs_shape)), *config.hidden, n_actions], dtype=dtype)
     hard_update(target_net, q_net)
-    optimizer = torch.optim.Adam(q_net.parameters(), lr=config.learning_rate)
-    np_dtype = np.float64 if dtype == torch.float64 else np.float32
-    buffer = new_replay_buffer(config.buffer_size, obs_shape, dtype=np_dtype)
-    eval_steps, eval_returns, start_q, start_discounted, episode_returns = [], [], [], [], []
+    np_dtype = np.float64 if _dtype_of(q_net) == torch.float64 else np.float32
+    buffer = new_replay_buffer(config.buffer_size, env.observation_space.shape, dtype=np_dtype)
+    episode_returns, episode_return = [], 0.0
     observation, _ = env.reset(seed=seed)
-    episode_return = 0.0
-    for step in range(1, config.total_steps + 1):
-        epsilon = linear_epsilon(step - 1, config.epsilon_start, config.epsilon_end, config.epsilon_decay_steps)
+    for t in range(1, config.total_steps + 1):
+        epsilon = linear_epsilon(t - 1, config.epsilon_start, config.epsilon_end, config.epsilon_decay_steps)
         action = epsilon_greedy_q(q_net, observation, epsilon, rng)
         next_observation, reward, terminated, truncated, _ = env.step(action)
         store_transition(buffer, observation, action, reward, next_observation, terminated)
-        episode_return += reward
+        episode_return += float(reward)
         observation = next_observation
         if terminated or truncated:
             episode_returns.append(episode_return)
             episode_return = 0.0
             observation, _ = env.reset()
-        if step > config.learning_starts and step % config.train_every == 0:
+        if t > config.learning_starts and t % config.train_every == 0:
             batch = sample_batch(buffer, config.batch_size, rng)
             train_step(q_net, target_net, optimizer, batch, config.gamma, config.double)
             if config.tau is not None:
                 soft_update(target_net, q_net, config.tau)
-        if config.tau is None and step % config.target_every == 0:
+        if config.tau is None and t % config.target_every == 0:
             hard_update(target_net, q_net)
-        if step % config.eval_every == 0:
-            result = evaluate_greedy(q_net, eval_env, config.eval_episodes, config.gamma, seed + 10_000)
-            eval_steps.append(step)
-            eval_returns.append(result[0])
-            start_q.append(result[1])
-            start_discounted.append(result[2])
-    return DQNRun(np.array(eval_steps), np.array(eval_returns), np.array(start_q),
-                  np.array(start_discounted), np.array(episode_returns), q_net)
+        if on_step is not None:
+            on_step(t)
+    return episode_returns, buffer
+
+
+def new_networks(config: DQNConfig, observation_size: int, n_actions: int, seed: int, dtype=torch.float32):
+    """(q_net, target_net, optimizer) for ``config``: q_net's weights from torch.manual_seed(seed),
+    target_net a copy, Adam over q_net."""
+    torch.manual_seed(seed)
+    q_net = mlp([observation_size, *config.hidden, n_actions], dtype=dtype)
+    target_net = mlp([observation_size, *config.hidden, n_actions], dtype=dtype)
+    hard_update(target_net, q_net)
+    return q_net, target_net, torch.optim.Adam(q_net.parameters(), lr=config.learning_rate)
+
+
+def train_dqn(config: DQNConfig, seed: int, dtype=torch.float32) -> DQNRun:
+    """DQN (or Double DQN) with experience replay and a target network, on one seed:
+    ``dqn_learn`` with greedy evaluations every config.eval_every steps.
+
+    The seed fixes everything: the initial weights (``torch.manual_seed(seed)``), the numpy
+    Generator for exploration and sampling (``default_rng(seed)``), the first reset of the
+    training environment (``seed``) and of every evaluation (``seed + 10_000``).
+    """
+    env, eval_env = make_env(config), make_env(config)
+    q_net, target_net, optimizer = new_networks(config, int(np.prod(env.observation_space.shape)),
+                                                int(env.action_space.n), seed, dtype)
+    evaluations = []
+
+    def evaluate(t):
+        if t % config.eval_every == 0:
+            evaluations.append((t, *evaluate_greedy(q_net, eval_env, config.eval_episodes, config.gamma,
+                                                    seed + 10_000)))
+
+    episode_returns, _ = dqn_learn(env, q_net, target_net, optimizer, config, np.random.default_rng(seed),
+                                   seed=seed, on_step=evaluate)
+    steps, returns, start_q, discounted = (np.array(column) for column in zip(*evaluations)) \
+        if evaluations else (np.zeros(0),) * 4
+    return DQNRun(steps.astype(np.int64), returns, start_q, discounted, np.array(episode_returns), q_net)

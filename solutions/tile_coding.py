@@ -13,9 +13,6 @@ from dataclasses import dataclass
 import gymnasium as gym
 import numpy as np
 
-HASH_MULTIPLIER = 2654435761  # Knuth's multiplicative hash constant (2^32 / golden ratio)
-
-
 @dataclass(frozen=True)
 class TileCoder:
     """Tile coding of the box [lows, highs] (each of shape (d,))."""
@@ -48,7 +45,7 @@ class TileCoder:
         index = k[:, 0] * (self.tiles_per_dim + 1) ** d + flat
         if self.n_tiles <= self.table_size:
             return index
-        return (index * HASH_MULTIPLIER) % (2 ** 32) % self.table_size
+        return (index * 2654435761) % (2 ** 32) % self.table_size  # Knuth's multiplicative hash
 
 
 def mountain_car_coder(n_tilings=8, table_size=4096) -> TileCoder:

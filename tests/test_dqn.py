@@ -198,3 +198,19 @@ def test_train_dqn_repeats_with_the_seed_and_differs_across_seeds():
     assert not np.array_equal(a.episode_returns, c.episode_returns)
     # the discounted return of a CartPole episode of L steps is (1 - 0.99 ** L) / 0.01 < 100
     assert np.all(a.start_discounted < 100) and np.all(a.start_discounted > 0)
+
+
+def test_batched_trainer_equals_the_single_seed_trainer_seed_by_seed():
+    from solutions.dqn_figures import train_dqn_batched
+    for extra in ({}, {"double": True, "tau": 0.1}):
+        config = dqn.DQNConfig(**{**SMALL.__dict__, "total_steps": 400, "learning_starts": 100,
+                                  "eval_every": 200, **extra})
+        batched = train_dqn_batched(config, [3, 8], dtype=torch.float64)
+        for seed, run in zip([3, 8], batched):
+            single = dqn.train_dqn(config, seed, dtype=torch.float64)
+            assert np.array_equal(run.episode_returns, single.episode_returns)
+            assert np.array_equal(run.eval_returns, single.eval_returns)
+            assert np.allclose(run.start_q, single.start_q, rtol=1e-9, atol=1e-12)
+            assert np.allclose(run.start_discounted, single.start_discounted)
+            for a, b in zip(run.q_net.parameters(), single.q_net.parameters()):
+                assert torch.allclose(a, b, rtol=1e-9, atol=1e-12)

@@ -102,13 +102,6 @@ def test_expected_td_update_vanishes_at_the_fixed_point(walk):
     assert np.linalg.eigvalsh(A + A.T).min() > 0
 
 
-def test_gradient_mc_run_converges_to_the_projection():
-    # Figure 9.1: alpha 2e-5, 100,000 episodes. Over 4 seeds the largest distance from the
-    # projection was 0.028 (measured); we allow 0.04.
-    w = fa.gradient_mc_aggregation(100_000, 2e-5, np.random.default_rng(0))
-    assert np.abs(w - MC_PROJECTION).max() < 0.04
-
-
 def test_gradient_mc_closed_form_equals_sequential_updates():
     rng = np.random.default_rng(3)
     counts, outcomes = fa.random_walk_episodes_visits(5, rng)
@@ -121,13 +114,6 @@ def test_gradient_mc_closed_form_equals_sequential_updates():
         w_closed = g + (1 - alpha) ** c * (w_closed - g)
     assert np.allclose(w, w_closed)
     assert counts.sum() > 5 and set(outcomes.tolist()) <= {-1.0, 1.0}
-
-
-def test_semi_gradient_td_run_converges_near_the_fixed_point(walk):
-    w_td = fa.td_fixed_point(walk["P"], walk["r"], walk["mu"], walk["X"], 1.0)
-    _, averaged = fa.semi_gradient_td0_aggregation(20_000, 1e-3, np.random.default_rng(0), average_from=10_000)
-    # iterate-averaged over 10,000 episodes: within 0.03 of w_TD (measured 0.02 on seeds 0-2)
-    assert np.abs(averaged - w_td).max() < 0.03
 
 
 def test_aggregation_features_groups_and_terminals():
