@@ -9,12 +9,14 @@ parts:
       - file: book/ch02_bandits
       - file: book/ch03_dp
       - file: book/ch04_td
+      - file: book/ch07_mbrl
   - caption: Exercises
     chapters:
       - file: book/exercises/ch01_intro
       - file: book/exercises/ch02_bandits
       - file: book/exercises/ch03_dp
       - file: book/exercises/ch04_td
+      - file: book/exercises/ch07_mbrl
   - caption: Reference
     chapters:
       - file: book/glossary

@@ -225,3 +225,33 @@ def compare_with_reference(lengths, blocking, shortcut):
                          float(result[algorithm][:, -1].mean()), REFERENCE_REWARD[maze][algorithm],
                          4 * np.sqrt(2) * SPREAD_REWARD[maze][algorithm] + READ_REWARD))
     return rows
+
+
+def greedy_policies_mid_second_episode(ns=(0, 50), seed=0):
+    """Q halfway through the second episode of Dyna-Q in the Dyna maze (Figure 8.3), per n.
+
+    Runs ``solutions.dyna.dyna_q_step`` (alpha 0.1, gamma 0.95, epsilon 0.1) through the first
+    episode and the whole second one, keeping Q after every step of the second, and returns the
+    Q after half of its steps: {n: array (S, A)}. Each n uses ``default_rng(seed)``.
+    """
+    from solutions.dyna import TabularModel, dyna_q_step
+    from solutions.td_control import epsilon_greedy_action
+
+    out = {}
+    for n in ns:
+        env = dyna_maze.DynaMazeEnv()
+        rng = np.random.default_rng(seed)
+        q, model = np.zeros((54, 4)), TabularModel.empty(54, 4)
+        snapshots = []
+        for episode in range(2):
+            state, _ = env.reset(seed=seed if episode == 0 else None)
+            terminated = False
+            while not terminated:
+                action = epsilon_greedy_action(q[state], 0.1, rng)
+                next_state, reward, terminated, _, _ = env.step(action)
+                dyna_q_step(q, model, state, action, reward, next_state, terminated, n, 0.1, 0.95, rng)
+                state = next_state
+                if episode == 1:
+                    snapshots.append(q.copy())
+        out[n] = snapshots[len(snapshots) // 2]
+    return out

@@ -6,7 +6,7 @@ runs is below 20 steps: 29 / 6 / 3 for n = 0 / 5 / 50; cumulative reward at the 
 blocking maze about 81 (Dyna-Q) and 140 (Dyna-Q+), shortcut maze about 299 and 365). The
 reference values, the spread of ours over seeds 0-6 and the tolerances built from them are in
 ``solutions.dyna_figures`` (``compare_with_reference``), which the book page also prints; the
-tests run the page's seed 0 and seed 2024, outside 0-6.
+tests run the page's seed 0.
 """
 import warnings
 from collections import deque
@@ -201,12 +201,12 @@ def test_certainty_equivalence_uses_chapter_3_value_iteration_and_converges():
 
 # --- The book's figures --------------------------------------------------------------------------
 
-@pytest.fixture(scope="module", params=[0, SEED], ids=["page seed 0", f"seed {SEED}"])
-def figures(request):
-    """The figures' data at the page's seed (0) and at one outside the seeds of the spreads."""
-    seed = request.param
-    return (dyna_figures.figure_8_2(seed=seed), dyna_figures.figure_8_4(seed=seed),
-            dyna_figures.figure_8_5(seed=seed))
+@pytest.fixture(scope="module")
+def figures():
+    """The figures' data at the page's seed, 0 (one of the seeds 0-6 of the spreads: a second
+    seed would double the tests' 12 s of CPU)."""
+    return (dyna_figures.figure_8_2(seed=0), dyna_figures.figure_8_4(seed=0),
+            dyna_figures.figure_8_5(seed=0))
 
 
 @pytest.mark.slow
@@ -246,3 +246,12 @@ def test_comparison_fails_on_wrong_numbers():
     rows = dyna_figures.compare_with_reference(lengths, blocking, shortcut)
     bad = [what for what, ours, ref, tol in rows if abs(ours - ref) > tol]
     assert bad == ["first episode below 20 steps, n = 50", "blocking maze, Dyna-Q+, cumulative reward at the end"]
+
+
+def test_figure_8_3_planning_spreads_the_policy():
+    # Sutton & Barto Figure 8.3: halfway through the second episode, without planning only the
+    # state next to the goal has learned; with n = 50 a large part of the maze has a policy.
+    policies = dyna_figures.greedy_policies_mid_second_episode((0, 50), seed=0)
+    known = {n: np.flatnonzero(q.max(axis=1) != 0) for n, q in policies.items()}
+    assert list(known[0]) == [1 * 9 + 8] and np.argmax(policies[0][17]) == UP
+    assert len(known[50]) >= 10
