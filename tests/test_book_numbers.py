@@ -365,3 +365,15 @@ def test_the_notation_scan_catches_every_retired_form():
     for fine in ["v_\\pi(s)", "q_{\\pi'}(s, a)", "v_*", "\\pi_*", "V(S_t)", "G_{t:t+n}", "T^* v", "T^\\pi v"]:
         assert not any(re.search(pattern, fine) for pattern in RETIRED), fine
     assert len(N_STEP_OLD.findall("G_t^{(n)} and G_{t+1}^{(n-1)}")) == 2
+
+
+def test_the_5x5_gridworld_jump_states_satisfy_their_one_term_bellman_equation():
+    # Chapter 3's sanity check. Sutton & Barto, Fig 3.2: v(A) = 8.8, v(B) = 5.3 (one decimal,
+    # so +-0.05); the Bellman equation of a jump state has one term, exact to the solver's 1e-10.
+    from solutions.dp import policy_evaluation, uniform_policy
+
+    mdp = gym.make("rlcourse/GridWorld5x5-v0").unwrapped.mdp()
+    v, _ = policy_evaluation(mdp, uniform_policy(mdp), theta=1e-10)
+    for s, s2, reward, book in ((1, 21, 10, 8.8), (3, 13, 5, 5.3)):  # A -> A', B -> B'
+        assert abs(v[s] - (reward + 0.9 * v[s2])) < 1e-8, (s, v[s], v[s2])
+        assert abs(v[s] - book) <= 0.05, (s, v[s], book)
