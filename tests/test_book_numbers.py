@@ -255,14 +255,19 @@ def check_cliff(runs, table):
     assert max(counts, key=counts.get) == -17.0, f"Fig 6.4 Sarsa greedy returns: {counts}"
 
 
-@pytest.mark.slow
-def test_cliff_walking_against_figure_6_4(cliff):
-    check_cliff(td_figures.cliff_walking(cliff, 200, 500, np.random.default_rng(SEED)), cliff)
+@pytest.fixture(scope="module")
+def cliff_runs(cliff):
+    return td_figures.cliff_walking(cliff, 200, 500, np.random.default_rng(SEED))
 
 
 @pytest.mark.slow
-def test_cliff_check_fails_for_sarsa_with_the_q_learning_target(cliff):
-    runs = td_figures.cliff_walking(cliff, 200, 500, np.random.default_rng(SEED))
+def test_cliff_walking_against_figure_6_4(cliff, cliff_runs):
+    check_cliff(cliff_runs, cliff)
+
+
+@pytest.mark.slow
+def test_cliff_check_fails_for_sarsa_with_the_q_learning_target(cliff, cliff_runs):
+    runs = cliff_runs
     with pytest.raises(AssertionError, match="Fig 6.4 Sarsa"):
         check_cliff({"sarsa": runs["q_learning"], "q_learning": runs["q_learning"]}, cliff)
 
