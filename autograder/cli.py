@@ -147,6 +147,8 @@ def parser() -> argparse.ArgumentParser:
                                  help="worker processes (default: the number of cores)")
             command.add_argument("--force", action="store_true",
                                  help="grade every submission again, even unchanged ones")
+    from autograder import student_kit  # student-kit DIR: writes a folder, needs no course
+    student_kit.add_command(sub)
     return top
 
 

@@ -132,24 +132,29 @@ def regret():
     return bandit_figures.regret_curves(seed=SEED, n_runs=500, n_steps=5000)
 
 
+@pytest.mark.slow
 def test_figure_2_2_epsilon_greedy(figure_2_2):
     check_figure_2_2(figure_2_2)
 
 
+@pytest.mark.slow
 def test_figure_2_4_ucb_beats_epsilon_greedy(figure_2_4):
     check_figure_2_4(figure_2_4)
 
 
+@pytest.mark.slow
 def test_figure_2_5_baseline_helps(figure_2_5):
     check_figure_2_5(figure_2_5)
 
 
+@pytest.mark.slow
 def test_regret_thompson_lowest_epsilon_greedy_linear(regret):
     check_regret(regret)
 
 
 # --- Each check fails on a broken agent ---------------------------------------------------------
 
+@pytest.mark.slow
 def test_figure_2_2_check_fails_without_exploration(figure_2_2):
     # An epsilon-greedy that never explores: its epsilon = 0.1 curve is the greedy one.
     broken = dict(figure_2_2)
@@ -158,6 +163,7 @@ def test_figure_2_2_check_fails_without_exploration(figure_2_2):
         check_figure_2_2(broken)
 
 
+@pytest.mark.slow
 def test_figure_2_4_check_fails_when_ucb_is_worse(figure_2_4):
     # A UCB that performs like epsilon-greedy and vice versa.
     broken = {"UCB c=2": figure_2_4["epsilon-greedy 0.1"], "epsilon-greedy 0.1": figure_2_4["UCB c=2"]}
@@ -165,6 +171,7 @@ def test_figure_2_4_check_fails_when_ucb_is_worse(figure_2_4):
         check_figure_2_4(broken)
 
 
+@pytest.mark.slow
 def test_figure_2_5_check_fails_if_the_baseline_is_ignored(monkeypatch):
     # The missing-baseline bug: the agent accepts use_baseline but never subtracts the baseline.
     class IgnoresBaseline(GradientBanditAgent):
@@ -176,6 +183,7 @@ def test_figure_2_5_check_fails_if_the_baseline_is_ignored(monkeypatch):
         check_figure_2_5(bandit_figures.figure_2_5(seed=SEED, n_runs=2000, n_steps=1000))
 
 
+@pytest.mark.slow
 def test_regret_check_fails_with_a_swapped_beta_update(monkeypatch):
     # Thompson sampling whose posterior counts a success as a failure and vice versa.
     class SwappedUpdate(ThompsonAgent):
@@ -185,3 +193,192 @@ def test_regret_check_fails_with_a_swapped_beta_update(monkeypatch):
     monkeypatch.setattr(bandit_figures, "ThompsonAgent", SwappedUpdate)
     with pytest.raises(AssertionError, match="Thompson"):
         check_regret(bandit_figures.regret_curves(seed=SEED, n_runs=500, n_steps=5000))
+
+
+# --- Chapter 4: the windy gridworld (Example 6.5) and cliff walking (Example 6.6) ------------
+#
+# Sutton & Barto (2018), section 6.4 (Figure 6.3, Example 6.5) and section 6.5 (Example 6.6,
+# Figure 6.4), with epsilon = 0.1 and alpha = 0.5. Spreads: the standard error of our run
+# average, measured on seeds 0-2 with ``solutions.td_figures`` (rerun to refresh them).
+
+import gymnasium as gym  # noqa: E402
+
+import rlcourse  # noqa: E402,F401  (registers the course environments)
+from solutions import td_control, td_figures  # noqa: E402
+from solutions.dp import exact_policy_value  # noqa: E402
+
+READ_RETURN = 5.0    # Figure 6.4's curves can be read to about +-5 (their own noise is that wide)
+READ_STEPS = 300     # Figure 6.3's time-step axis to about +-300 steps
+
+
+@pytest.fixture(scope="module")
+def windy():
+    return td_figures.table_of(gym.make("rlcourse/WindyGridworld-v0"))
+
+
+@pytest.fixture(scope="module")
+def cliff():
+    return td_figures.table_of(gym.make("CliffWalking-v1"))
+
+
+@pytest.mark.parametrize("env_id", ["rlcourse/WindyGridworld-v0", "CliffWalking-v1"])
+def test_the_tables_are_the_environments(env_id):
+    env = gym.make(env_id)
+    table = td_figures.table_of(env)
+    env.reset(seed=0)
+    unwrapped = env.unwrapped
+    for s in np.flatnonzero(~table.terminal):
+        for a in range(env.action_space.n):
+            if env_id.startswith("CliffWalking"):
+                unwrapped.s = int(s)
+            else:
+                unwrapped._state = int(s)
+            s2, r, terminated, truncated, _ = unwrapped.step(a)
+            assert (s2, r, terminated) == (table.next_state[s, a], table.reward[s, a],
+                                           table.terminal[s2]), (env_id, s, a)
+
+
+def check_cliff(runs, table):
+    """Example 6.6: online return per episode over episodes 100-500, and the greedy paths."""
+    plateau = {m: float(r.returns[:, 100:].mean()) for m, r in runs.items()}
+    # Book, Figure 6.4: Sarsa about -25, Q-learning about -50. Spread 0.4 (Sarsa), 0.35 (Q):
+    # the largest standard error of seeds 0-2 at 100 runs (200 runs here, so an upper bound).
+    assert_near("Fig 6.4 Sarsa online return", plateau["sarsa"], -25, 0.4, READ_RETURN)
+    assert_near("Fig 6.4 Q-learning online return", plateau["q_learning"], -50, 0.35, READ_RETURN)
+    greedy = {m: td_figures.greedy_returns(table, r.q)[0] for m, r in runs.items()}
+    # Book: Q-learning learns the optimal path along the cliff (13 steps), in every run here.
+    assert np.all(greedy["q_learning"] == -13), (
+        f"Fig 6.4 Q-learning greedy returns: {td_figures.outcome_counts(greedy['q_learning'])}")
+    # Book: Sarsa learns the safer path through the upper part of the grid. Its typical greedy
+    # path is the one along the top row (17 steps): 155 of 200 runs on seed 6.
+    counts = td_figures.outcome_counts(greedy["sarsa"])
+    assert max(counts, key=counts.get) == -17.0, f"Fig 6.4 Sarsa greedy returns: {counts}"
+
+
+@pytest.fixture(scope="module")
+def cliff_runs(cliff):
+    return td_figures.cliff_walking(cliff, 200, 500, np.random.default_rng(SEED))
+
+
+@pytest.mark.slow
+def test_cliff_walking_against_figure_6_4(cliff, cliff_runs):
+    check_cliff(cliff_runs, cliff)
+
+
+@pytest.mark.slow
+def test_cliff_check_fails_for_sarsa_with_the_q_learning_target(cliff, cliff_runs):
+    runs = cliff_runs
+    with pytest.raises(AssertionError, match="Fig 6.4 Sarsa"):
+        check_cliff({"sarsa": runs["q_learning"], "q_learning": runs["q_learning"]}, cliff)
+
+
+@pytest.mark.slow
+def test_batched_sarsa_is_the_reference_sarsa(windy):
+    # The figures' lockstep learner against the exercise's ``sarsa``: time steps of the first
+    # 170 episodes on the windy gridworld. Reference: 20 runs, standard error 52 steps; batched:
+    # 100 runs, 22. Allowed: 4 standard errors of the difference, 4 * sqrt(52^2 + 22^2) = 226.
+    rng = np.random.default_rng(SEED)
+    env = gym.make("rlcourse/WindyGridworld-v0")
+    reference = np.mean([td_control.sarsa(env, 170, 0.5, 0.1, 1.0, rng).lengths.sum()
+                         for _ in range(20)])
+    batched = td_figures.batched_control(windy, "sarsa", 100, 170, 0.5, 0.1, rng).lengths.sum(axis=1)
+    assert abs(reference - batched.mean()) <= 226, (reference, batched.mean())
+    # Book, Figure 6.3: 170 episodes take about 8000 time steps. Spread 22.
+    assert_near("Fig 6.3 time steps of 170 episodes", batched.mean(), 8000, 22, READ_STEPS)
+
+
+def test_best_epsilon_greedy_windy_policy_takes_17_05_steps(windy):
+    # Value iteration on the epsilon-mixed MDP against policy iteration within the
+    # epsilon-greedy class (Sutton & Barto 5.4): evaluate exactly, make epsilon-greedy, repeat.
+    best = td_figures.best_epsilon_greedy_value(windy, 0.1)
+    mdp = windy.mdp()
+    q = np.zeros(windy.next_state.shape)
+    for _ in range(100):
+        v = exact_policy_value(mdp, td_figures.epsilon_greedy_probabilities(q, 0.1))
+        q_new = mdp.R + mdp.P @ v
+        if np.array_equal(q_new.argmax(axis=1), q.argmax(axis=1)) and _ > 0:
+            break
+        q = q_new
+    assert abs(best - v[windy.start]) < 1e-6, (best, v[windy.start])
+    # Book, Example 6.5: with epsilon-greedy exploration episodes average about 17 steps.
+    assert abs(-best - 17) < 0.1, best
+
+
+@pytest.mark.slow
+def test_windy_sarsa_plateaus_against_the_best_epsilon_greedy_policy(windy):
+    # Every policy Sarsa follows is epsilon-greedy, so its episodes average at least the best
+    # epsilon-greedy policy's 17.05 steps. Alpha 0.1, episodes 2000-3000 of 50 runs: 17.36-17.39
+    # on seeds 0-2, standard error 0.03; allowed: 4 standard errors below 17.05 up to 0.6 above.
+    # Alpha 0.5, episodes 500-1000 of 100 runs: 19.5-19.7, standard error 0.07; the gap to 17.05
+    # must exceed 1.5 steps (ours about 2.5, more than 30 standard errors).
+    best = -td_figures.best_epsilon_greedy_value(windy, 0.1)
+    rng = np.random.default_rng(SEED)
+    slow = td_figures.batched_control(windy, "sarsa", 50, 3000, 0.1, 0.1, rng).lengths[:, 2000:].mean()
+    fast = td_figures.batched_control(windy, "sarsa", 100, 1000, 0.5, 0.1, rng).lengths[:, 500:].mean()
+    assert best - 4 * 0.03 <= slow <= best + 0.6, (slow, best)
+    assert fast - best > 1.5, (fast, best)
+
+
+# --- One notation (issue 12, item 16): the pages and the notebooks --------------------------
+
+import re  # noqa: E402
+
+import nbformat  # noqa: E402
+import yaml  # noqa: E402
+
+from autograder.notebooks import REPO  # noqa: E402
+
+# Forms of the notation the course retired for Sutton & Barto's (v_pi, q_pi, v_*, q_*, G_{t:t+n}).
+RETIRED = {
+    r"[vq]\^\\pi": "v^\\pi / q^\\pi (write v_\\pi, q_\\pi)",
+    r"[vq]\^\{\\pi": "v^{\\pi...} (write v_{\\pi...})",
+    r"[vq]\^\*": "v^* / q^* (write v_*, q_*)",
+    r"\\pi\^\*": "\\pi^* (write \\pi_*)",
+    r"(?<![\w\\])S\(s\)": "S(s) for the sum of returns (it clashes with S_t)",
+    r"q_t\^\{?\(n\)": "q_t^{(n)} (write G_{t:t+n})",
+}
+N_STEP_OLD = re.compile(r"G_(?:t|\{t\+1\})\^\{?\(")   # G_t^{(n)}: shown once beside G_{t:t+n}
+
+
+def _sources():
+    toc = yaml.safe_load((REPO / "_toc.yml").read_text(encoding="utf-8"))
+    files = [entry["file"] for part in toc["parts"] for entry in part["chapters"]]
+    pages = [REPO / f"{f}.md" for f in files if not f.startswith("book/exercises/")]
+    notebooks = sorted((REPO / "notebooks").glob("*/*.ipynb"))
+    return [p for p in pages + notebooks if p.is_file()]
+
+
+@pytest.mark.parametrize("path", _sources(), ids=lambda p: p.relative_to(REPO).as_posix())
+def test_pages_and_notebooks_use_one_notation(path):
+    text = path.read_text(encoding="utf-8")
+    if path.suffix == ".ipynb":
+        text = "\n".join(c.source for c in nbformat.read(path, as_version=4).cells)
+    found = [f"{meaning}: {m.group(0)!r}" for pattern, meaning in RETIRED.items()
+             for m in re.finditer(pattern, text)]
+    assert not found, f"{path.relative_to(REPO)} uses retired notation: {found}"
+    old_n_step = N_STEP_OLD.findall(text)
+    assert len(old_n_step) <= 1, (
+        f"{path.relative_to(REPO)} writes the n-step return as G_t^(n) {len(old_n_step)} times; "
+        "name it once beside G_{t:t+n} and then use G_{t:t+n}")
+
+
+def test_the_notation_scan_catches_every_retired_form():
+    samples = ["v^\\pi(s)", "q^{\\pi'}(s, a)", "v^*(s)", "q^*(s, a)", "\\pi^*", "S(s) \\leftarrow S(s) + G_t",
+               "q_t^{(n)}"]
+    for sample in samples:
+        assert any(re.search(pattern, sample) for pattern in RETIRED), sample
+    for fine in ["v_\\pi(s)", "q_{\\pi'}(s, a)", "v_*", "\\pi_*", "V(S_t)", "G_{t:t+n}", "T^* v", "T^\\pi v"]:
+        assert not any(re.search(pattern, fine) for pattern in RETIRED), fine
+    assert len(N_STEP_OLD.findall("G_t^{(n)} and G_{t+1}^{(n-1)}")) == 2
+
+
+def test_the_5x5_gridworld_jump_states_satisfy_their_one_term_bellman_equation():
+    # Chapter 3's sanity check. Sutton & Barto, Fig 3.2: v(A) = 8.8, v(B) = 5.3 (one decimal,
+    # so +-0.05); the Bellman equation of a jump state has one term, exact to the solver's 1e-10.
+    from solutions.dp import policy_evaluation, uniform_policy
+
+    mdp = gym.make("rlcourse/GridWorld5x5-v0").unwrapped.mdp()
+    v, _ = policy_evaluation(mdp, uniform_policy(mdp), theta=1e-10)
+    for s, s2, reward, book in ((1, 21, 10, 8.8), (3, 13, 5, 5.3)):  # A -> A', B -> B'
+        assert abs(v[s] - (reward + 0.9 * v[s2])) < 1e-8, (s, v[s], v[s2])
+        assert abs(v[s] - book) <= 0.05, (s, v[s], book)

@@ -34,6 +34,8 @@ from tests.classroom import (ASSIGNMENT, MAX_SCORE, NAME, cell, new_course, rele
                              write_flat)
 from tests.grading import submission
 
+pytestmark = pytest.mark.slow  # a class graded through nbgrader
+
 REPO = Path(autograder.__file__).resolve().parent.parent
 SECRET = "fake-db-password-3f9c2e71"  # in the grader's environment; must reach no kernel, no file
 EXERCISE = "discounted_returns"

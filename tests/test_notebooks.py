@@ -21,6 +21,7 @@ def _built(name: str):
 AUDIT = REPO / "tools" / "audit_notebooks.py"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("assignment", ASSIGNMENTS, ids=lambda a: a.name)
 def test_committed_notebook_and_verdicts_are_up_to_date(assignment):
     for path, text in render(assignment).items():
@@ -83,6 +84,7 @@ def test_audit_reports_each_kind_of_problem(problem, tmp_path):
     assert result.returncode == 1 and problem in result.stdout, result.stdout
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("assignment", ASSIGNMENTS, ids=lambda a: a.name)
 def test_test_cells_have_points_and_are_locked(assignment):
     cells = [c.metadata.get("nbgrader", {}) for c in _built(assignment.name)[0].cells]
@@ -95,6 +97,7 @@ def test_test_cells_have_points_and_are_locked(assignment):
 HIDDEN = 'check_close(_answer(1), 2.0, "_answer(1)")'
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("assignment", ASSIGNMENTS, ids=lambda a: a.name)
 def test_hidden_tests_hold_no_expected_value(assignment):
     """The notebook's hidden regions only report; every check is in the verdicts file."""
