@@ -50,7 +50,7 @@ from autograder.recording import recorder
 from autograder.results import Result, SummaryRow
 from autograder.sandbox import sweep_stale_kernels
 from autograder.safe_files import UnsafeFile, read_regular
-from autograder.submissions import STUDENT_ID, collect
+from autograder.submissions import STUDENT_ID, collect, submitted_students
 from rlcourse import checks, reports
 
 WORKER_START_SECONDS = 300
@@ -191,8 +191,44 @@ class _Lock:
         self.handle.close()
 
 
-def _job_prefix(course, assignment: str) -> str:
-    return hashlib.sha1(f"{course.root}:{assignment}".encode()).hexdigest()[:16]
+def batch_of(student: str, batches: int) -> int:
+    """The batch (0 .. batches - 1) a student's submission belongs to: the same in every run,
+    whatever else is in the class."""
+    return int.from_bytes(hashlib.sha256(student.encode()).digest()[:8], "big") % batches
+
+
+@dataclass(frozen=True)
+class Batch:
+    """Batch ``index`` of ``count``: the students a run grades, when a class is split between
+    runs (e.g. the tasks of a Slurm job array); the whole class is batch 0 of 1."""
+
+    index: int = 0
+    count: int = 1
+
+    def __post_init__(self):
+        if not 0 <= self.index < self.count:
+            raise CourseError(f"no batch {self.index} of {self.count}: batches are numbered "
+                              f"0 to {self.count - 1}")
+
+    @classmethod
+    def parse(cls, text: str) -> "Batch":
+        """``I/N`` -> batch I of N."""
+        try:
+            index, count = (int(part) for part in text.split("/"))
+        except ValueError:
+            raise CourseError(f"a batch is I/N, e.g. 0/10, not {text!r}") from None
+        return cls(index, count)
+
+    def holds(self, student: str) -> bool:
+        return batch_of(student, self.count) == self.index
+
+    def name(self, assignment: str) -> str:
+        """The run's name: the assignment, and the batch if the class is split."""
+        return assignment if self.count == 1 else f"{assignment}-batch-{self.index}-of-{self.count}"
+
+
+def _job_prefix(course, assignment: str, batch: Batch = Batch()) -> str:
+    return hashlib.sha1(f"{course.root}:{batch.name(assignment)}".encode()).hexdigest()[:16]
 
 
 def _todo(course, assignment, known, students, source, force) -> tuple[dict, int]:
@@ -214,10 +250,10 @@ def _todo(course, assignment, known, students, source, force) -> tuple[dict, int
     return todo, skipped
 
 
-def _run_pool(course, assignment, todo: dict, workers: int, timeout: float, on_result) -> None:
-    """Grade ``todo`` with ``workers`` worker processes; ``on_result`` runs in this thread."""
-    base = course.root / ".grading" / assignment
-    prefix = _job_prefix(course, assignment)
+def _run_pool(course, assignment, todo: dict, workers: int, timeout: float, on_result,
+              base: Path, prefix: str) -> None:
+    """Grade ``todo`` with ``workers`` worker processes whose scratch courses are in ``base`` and
+    whose jobs are marked ``prefix``; ``on_result`` runs in this thread."""
     jobs, results = queue.Queue(), queue.Queue()
     for student in todo:
         jobs.put(student)
@@ -274,7 +310,7 @@ def _summary_rows(writer, students) -> list[SummaryRow]:
 
 
 def grade_class(course, assignment: str, folder, workers: int | None = None, force: bool = False,
-                stream=None) -> ClassReport:
+                stream=None, batch: Batch = Batch(), scratch: Path | None = None) -> ClassReport:
     """Collect every submission in ``folder`` and grade those not graded yet in this form.
 
     Args:
@@ -284,20 +320,29 @@ def grade_class(course, assignment: str, folder, workers: int | None = None, for
         workers: worker processes (default: the number of cores).
         force: grade every submission again, changed or not.
         stream: where the progress line goes (default: stderr).
+        batch: grade only the students of this batch (runs of other batches may go on at the
+            same time, on this machine or others, on one PostgreSQL gradebook).
+        scratch: where the workers' scratch courses go (default: the course's ``.grading/``),
+            e.g. a node's local disk.
     """
     start = time.monotonic()
     notebook = course.notebook_name(assignment)
     workers = max(1, int(workers or os.cpu_count() or 1))
-    lock = _Lock(course.root / ".grading" / f"{assignment}.lock")
+    run = batch.name(assignment)
+    lock = _Lock(course.root / ".grading" / f"{run}.lock")
+    base = Path(scratch or course.root / ".grading") / run
+    prefix = _job_prefix(course, assignment, batch)
     try:
-        kill_marked(_job_prefix(course, assignment))  # left over by a run killed with -9
+        kill_marked(prefix)  # left over by a run killed with -9
         sweep_stale_kernels()
-        shutil.rmtree(course.root / ".grading" / assignment, ignore_errors=True)
-        collected = collect(folder, course.root, assignment, notebook, course.limits.notebook_bytes)
+        shutil.rmtree(base, ignore_errors=True)
+        collected = collect(folder, course.root, assignment, notebook, course.limits.notebook_bytes,
+                            keep=batch.holds)
         source = ((course.root / "source" / assignment / notebook).read_bytes()
                   + (verdicts_dir(course.root) / f"{assignment}.json").read_bytes())
         with recorder(course, assignment) as writer:
-            report = _grade_collected(writer, collected, source, workers, force, stream)
+            report = _grade_collected(writer, collected, source, workers, force, stream,
+                                      base, prefix)
         report.rows += [SummaryRow(s, statuses.NOT_COLLECTED, None, None, why)
                         for s, why in sorted(collected.problems.items()) if not STUDENT_ID.match(s)]
         report.elapsed = time.monotonic() - start
@@ -307,7 +352,7 @@ def grade_class(course, assignment: str, folder, workers: int | None = None, for
 
 
 def _grade_collected(writer, collected, source: bytes, workers: int, force: bool,
-                     stream) -> ClassReport:
+                     stream, base: Path, prefix: str) -> ClassReport:
     """Grade the collected submissions not graded yet; record each result as it comes."""
     course, assignment = writer.course, writer.assignment
     todo, skipped = _todo(course, assignment, statuses.read(writer.session, assignment),
@@ -327,7 +372,7 @@ def _grade_collected(writer, collected, source: bytes, workers: int, force: bool
         on_result(Result.not_graded(student, why), grade_fingerprint(why.encode(), source, course.limits))
     if todo:
         _run_pool(course, assignment, todo, min(workers, len(todo)),
-                  course.limits.submission_wall_seconds, on_result)
+                  course.limits.submission_wall_seconds, on_result, base, prefix)
     progress.close()
     report.rows = _summary_rows(writer, set(collected.students) | set(unreadable))
     return report
@@ -347,3 +392,19 @@ def _record(writer, result: Result, mark: str) -> Result:
         print(f"rl-course-grade: could not record {result.student}: {error}", file=sys.stderr)
         failed.reason += " (not recorded: graded again by the next run)"
         return failed
+
+
+def class_status(course, assignment: str, folder=None) -> dict:
+    """{status: how many} for the class of ``assignment``, whatever ran its grading: those with
+    a status row, and, given the submissions ``folder``, those in it without one yet."""
+    with course.gradebook() as gradebook:
+        statuses.ensure_table(gradebook.db)
+        known = statuses.read(gradebook.db, assignment)
+        gradebook.db.commit()
+    counts = {statuses.GRADED: 0, statuses.NOT_GRADED: 0}
+    for row in known.values():
+        counts[row.status] = counts.get(row.status, 0) + 1
+    if folder is not None:
+        waiting = set(submitted_students(folder, assignment)) - {s for _, s in known}
+        counts["not graded yet"] = len(waiting)
+    return counts

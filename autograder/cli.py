@@ -5,6 +5,9 @@
     rl-course-grade release  COURSE_DIR ASSIGNMENT
     rl-course-grade grade    COURSE_DIR ASSIGNMENT SUBMISSIONS_DIR [--workers N] [--force]
                              [--cell-timeout S] [--submission-timeout S]
+    rl-course-grade slurm    COURSE_DIR ASSIGNMENT SUBMISSIONS_DIR --tasks N [--partition P]
+                             [--time T] [--cpus-per-task C] [--submit]
+    rl-course-grade status   COURSE_DIR ASSIGNMENT [SUBMISSIONS_DIR]
     rl-course-grade export   COURSE_DIR grades.csv
     rl-course-grade feedback COURSE_DIR ASSIGNMENT
 
@@ -17,7 +20,8 @@ import os
 import sys
 from pathlib import Path
 
-from autograder.class_grading import grade_class
+from autograder import slurm
+from autograder.class_grading import Batch, class_status, grade_class
 from autograder.course import Course, CourseError, configured_limits
 from autograder.exporting import export_with_status
 from autograder.limits import Limits
@@ -55,9 +59,24 @@ def _grade(args) -> int:
     """Collect a folder of submissions and autograde the whole class in parallel."""
     course = _course(args)
     report = grade_class(course, args.assignment, args.submissions, workers=args.workers,
-                         force=args.force)
+                         force=args.force, batch=Batch.parse(args.batch), scratch=args.scratch)
     print(report.table())
     return 1 if report.failed or any(row.status != GRADED for row in report.rows) else 0
+
+
+def _slurm(args) -> int:
+    """Write (and with --submit, submit) a Slurm job array that grades the class in batches."""
+    job = slurm.prepare(_course(args), args.assignment, args.submissions, args.tasks,
+                        args.partition, args.time, args.cpus_per_task)
+    print(slurm.instructions(job, slurm.submit(job) if args.submit else None))
+    return 0
+
+
+def _status(args) -> int:
+    """How many submissions of an assignment are graded, could not be graded, or wait."""
+    counts = class_status(_course(args), args.assignment, args.submissions)
+    print(", ".join(f"{n} {status}" for status, n in counts.items()))
+    return 0
 
 
 def _export(args) -> int:
@@ -115,6 +134,8 @@ def parser() -> argparse.ArgumentParser:
     for name, handler, extra in (("setup", _setup, []),
                                  ("release", _release, ["assignment"]),
                                  ("grade", _grade, ["assignment", "submissions"]),
+                                 ("slurm", _slurm, ["assignment", "submissions"]),
+                                 ("status", _status, ["assignment"]),
                                  ("export", _export, ["csv"]),
                                  ("feedback", _feedback, ["assignment"])):
         command = sub.add_parser(name, help=handler.__doc__)
@@ -147,6 +168,21 @@ def parser() -> argparse.ArgumentParser:
                                  help="worker processes (default: the number of cores)")
             command.add_argument("--force", action="store_true",
                                  help="grade every submission again, even unchanged ones")
+            command.add_argument("--batch", default="0/1", metavar="I/N",
+                                 help="grade only batch I of N of the class (a task of a job array)")
+            command.add_argument("--scratch", type=Path, default=None, metavar="DIR",
+                                 help="where the workers' scratch courses go (e.g. a node's local disk)")
+        if name == "slurm":
+            command.add_argument("--tasks", type=_positive, required=True,
+                                 help="tasks of the job array (batches of the class)")
+            command.add_argument("--partition", help="Slurm partition")
+            command.add_argument("--time", help="time limit of each task, e.g. 2:00:00")
+            command.add_argument("--cpus-per-task", type=_positive, default=2,
+                                 help="cores of each task, one grading worker each (default 2)")
+            command.add_argument("--submit", action="store_true", help="submit it with sbatch")
+        if name == "status":
+            command.add_argument("submissions", type=Path, nargs="?", default=None,
+                                 help="the submissions folder, to count those not graded yet")
     from autograder import student_kit  # student-kit DIR: writes a folder, needs no course
     student_kit.add_command(sub)
     return top

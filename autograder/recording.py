@@ -21,6 +21,7 @@ from nbgrader.api import Comment, Grade, Student, SubmittedAssignment, Submitted
 from sqlalchemy import delete, insert, select, update
 
 from autograder import safe_files
+from autograder.course import CourseError
 from autograder.outcome import MAX_GRADED_NOTEBOOK_BYTES
 from autograder.results import Result
 from autograder import status as statuses
@@ -58,6 +59,9 @@ class Recorder:
         self.session = gradebook.db
         statuses.ensure_table(self.session)
         self.assignment_id, self.notebooks = _layout(gradebook, assignment)
+        if not self.notebooks:  # nbgrader learns an assignment's cells when it is released
+            raise CourseError(f"the gradebook does not know the cells of {assignment} yet: release "
+                              f"it first (rl-course-grade release {course.root} {assignment})")
         self.students = set(self.session.execute(select(STUDENTS.c.id)).scalars())
         self.session.commit()
 

@@ -50,8 +50,13 @@ def _found(folder: Path, assignment: str) -> dict[str, Path]:
     return found
 
 
+def submitted_students(folder, assignment: str) -> list[str]:
+    """The ids of the students who handed something in, in either layout (nothing is read)."""
+    return sorted(_found(Path(folder), assignment))
+
+
 def collect(folder, course_root, assignment: str, notebook_name: str,
-            max_bytes: int = Limits().notebook_bytes) -> Collected:
+            max_bytes: int = Limits().notebook_bytes, keep=lambda student: True) -> Collected:
     """Copy every submission in ``folder`` into ``course_root/submitted``.
 
     A file is read only if it is a regular file (no link followed) of at most ``max_bytes``
@@ -63,12 +68,15 @@ def collect(folder, course_root, assignment: str, notebook_name: str,
         assignment: the assignment's name.
         notebook_name: file name of the assignment's source notebook (``<assignment>.ipynb``).
         max_bytes: the largest notebook accepted.
+        keep: which students to collect (by id); the others are left as they are.
     """
     folder = Path(folder)
     if not folder.is_dir():
         raise FileNotFoundError(f"no submissions folder at {folder}")
     students, problems = [], {}
     for student, path in _found(folder, assignment).items():
+        if not keep(student):
+            continue
         if not STUDENT_ID.match(student):
             problems[student] = "the student id may hold only letters, digits, '.', '_' and '-'"
             continue
