@@ -18,7 +18,10 @@ from tests.grading import secret_lines
 
 HTML = REPO / "_build" / "html"
 ASSIGNMENTS = all_assignments()
-CHAPTER_PAGES = sorted((REPO / "book").glob("ch*.md"))
+# The chapters the book publishes: those in the table of contents (a page still being written,
+# not yet listed there, is not built).
+CHAPTER_PAGES = [REPO / f"{entry['file']}.md" for part in yaml.safe_load((REPO / "_toc.yml").read_text(
+    encoding="utf-8"))["parts"] for entry in part["chapters"] if entry["file"].startswith("book/ch")]
 TEXT_SUFFIXES = {".html", ".js", ".txt", ".ipynb", ".md", ".json", ".inv"}
 
 

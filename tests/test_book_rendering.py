@@ -12,11 +12,14 @@ import time
 
 import pytest
 import websocket
+import yaml
 
 from autograder.notebooks import REPO
 
 HTML = REPO / "_build" / "html"
-CHAPTERS = sorted(p.stem for p in (REPO / "book").glob("ch*.md"))
+# The chapters the book publishes: those in the table of contents.
+CHAPTERS = [entry["file"].split("/")[-1] for part in yaml.safe_load((REPO / "_toc.yml").read_text(
+    encoding="utf-8"))["parts"] for entry in part["chapters"] if entry["file"].startswith("book/ch")]
 CHROMIUM = shutil.which("chromium")
 
 
