@@ -143,7 +143,7 @@ def q_taken(q_net, observations, actions):
     Args:
         q_net: torch module mapping (B, *obs_shape) to (B, n_actions).
         observations: tensor (B, *obs_shape).
-        actions: integer tensor (B,) (int64 or int32).
+        actions: integer tensor (B,) of any integer dtype (a buffer may store them as int16).
 
     Returns:
         tensor (B,), differentiable with respect to q_net's parameters.
