@@ -136,30 +136,21 @@ def devtools():
         browser.close()
 
 
-def _math_pages():
-    return [p for p in sorted((HTML / "book").glob("*.html"))
-            if 'class="math' in p.read_text(encoding="utf-8")] if HTML.is_dir() else []
-
-
 @pytest.mark.slow
-def test_display_equations_fit_the_column_at_1280_px_and_are_counted_at_390(devtools, capsys):
-    pages = _math_pages()
-    assert pages, "no page with math in the built book"
-    too_wide, counts = [], {}
+@pytest.mark.parametrize("chapter", CHAPTERS)
+def test_display_equations_fit_the_column_at_1280_px_and_are_counted_at_390(devtools, capsys, chapter):
+    page = HTML / "book" / f"{chapter}.html"
+    counts, too_wide = {}, []
     for width in (1280, 390):
-        total = wide = 0
-        for page in pages:
-            equations = devtools.evaluate(page.as_uri(), width, MEASURE_EQUATIONS)
-            total += len(equations)
-            for i, eq in enumerate(equations):
-                if eq["width"] > eq["column"] + 1:  # 1 px for rounding
-                    wide += 1
-                    if width == 1280:
-                        too_wide.append(f"{page.stem} equation {i + 1}: {eq['width']:.0f} px "
-                                        f"in a {eq['column']} px column")
-        counts[width] = (wide, total)
+        equations = devtools.evaluate(page.as_uri(), width, MEASURE_EQUATIONS)
+        wide = [i for i, eq in enumerate(equations) if eq["width"] > eq["column"] + 1]  # 1 px rounding
+        counts[width] = (len(wide), len(equations))
+        if width == 1280:
+            too_wide = [f"equation {i + 1}: {equations[i]['width']:.0f} px in a "
+                        f"{equations[i]['column']} px column" for i in wide]
     with capsys.disabled():
-        for width, (wide, total) in counts.items():
-            print(f"\ndisplay equations wider than the column at {width} px: {wide} of {total}")
-    assert counts[1280][1] > 50, "too few display equations measured: did MathJax typeset them?"
-    assert not too_wide, f"display equations wider than the text column at 1280 px: {too_wide}"
+        print(f"\n{chapter}: display equations wider than the column: "
+              + ", ".join(f"{wide} of {total} at {width} px" for width, (wide, total) in counts.items()))
+    assert counts[1280][1] == page.read_text(encoding="utf-8").count('<div class="math'), (
+        "MathJax did not typeset every display equation")
+    assert not too_wide, f"{chapter}: display equations wider than the text column at 1280 px: {too_wide}"
