@@ -3,9 +3,10 @@ machine and again beside four CPU-bound processes (load about 3 per core on 2 co
 same status and the same score in every cell.
 
 The class: the reference, the slow loop-based alternative (whose testbed cell lost its points
-under load when limits counted wall-clock time), a submission that loops forever in one
-exercise (stopped at its CPU-time limit, the rest graded) and one that prints 100 MB (its
-output cut). Time limits count CPU time; only a kernel that waits is stopped by the clock.
+under load when limits counted wall-clock time) and a submission that prints 100 MB (whose
+outputs took longer than nbclient's few seconds to arrive). Time limits count CPU time; only
+a kernel that waits is stopped by the clock. (A cell stopped at its CPU-time limit is tested in
+tests/test_broken_submissions.py.)
 """
 import csv
 import subprocess
@@ -21,7 +22,6 @@ from tests.grading import planted, submission
 
 NAME = "ch02_bandits"
 ASSIGNMENT = {a.name: a for a in all_assignments()}[NAME]
-CELL_TIMEOUT = 10  # CPU seconds; the infinite loop uses them up
 SPINNERS = 4
 
 
@@ -30,9 +30,6 @@ def _class(release) -> dict:
     students = {"reference": submission(ASSIGNMENT, release)}
     students.update({f"alt-{name}": submission(ASSIGNMENT, release, sources)
                      for name, sources in alternatives.items()})
-    loops = submission(ASSIGNMENT, release)
-    cell(loops, "softmax").source = "while True:\n    pass"
-    students["infinite-loop"] = loops
     prints = submission(ASSIGNMENT, release)
     cell(prints, "softmax").source += "\nprint('x' * 100_000_000)"
     students["prints-100mb"] = prints
@@ -48,8 +45,7 @@ def _grade(root, students, busy: bool) -> dict:
     spinners = [subprocess.Popen([sys.executable, "-c", "while True: pass"])
                 for _ in range(SPINNERS if busy else 0)]
     try:
-        cli.main(["grade", str(course), NAME, str(folder), "--workers", "2",
-                  "--cell-timeout", str(CELL_TIMEOUT)])
+        cli.main(["grade", str(course), NAME, str(folder), "--workers", "2"])
     finally:
         for spinner in spinners:
             spinner.kill()
@@ -65,8 +61,7 @@ def _grade(root, students, busy: bool) -> dict:
 def test_a_busy_machine_gives_the_same_grades_as_an_idle_one(tmp_path):
     idle = _grade(tmp_path / "idle", _class, busy=False)
     busy = _grade(tmp_path / "busy", _class, busy=True)
-    assert set(idle) >= {"reference", "infinite-loop", "prints-100mb"}
+    assert set(idle) >= {"reference", "prints-100mb"} and len(idle) >= 3
     assert all(status == "graded" for status, _ in idle.values()), idle
-    assert sum(idle["reference"][1].values()) == ASSIGNMENT.max_score
-    assert sum(idle["infinite-loop"][1].values()) < ASSIGNMENT.max_score
+    assert all(sum(scores.values()) == ASSIGNMENT.max_score for _, scores in idle.values()), idle
     assert busy == idle
