@@ -161,10 +161,13 @@ def test_reinforce_corridor_learns_near_the_optimum():
 # --- Figures 13.1 and 13.2 and the estimators ------------------------------------------------------
 
 @pytest.fixture(scope="module")
-def curves():  # about 5 CPU seconds
+def curves():
+    """The data of the page's Figures 13.1 and 13.2, with the page's seed and call order (so the
+    numbers the page prints are the ones checked here); about 10 CPU seconds."""
     rng = np.random.default_rng(2024)
-    return {"2^-13": pg_figures.corridor_learning_curves(100, 1000, 2 ** -13, rng).mean(axis=0),
-            "baseline": pg_figures.corridor_learning_curves(100, 1000, 2 ** -9, rng, alpha_w=2 ** -6).mean(axis=0)}
+    runs = {f"2^-{k}": pg_figures.corridor_learning_curves(100, 1000, 2.0 ** -k, rng) for k in (12, 13, 14)}
+    runs["baseline"] = pg_figures.corridor_learning_curves(100, 1000, 2.0 ** -9, rng, alpha_w=2.0 ** -6)
+    return {name: r.mean(axis=0) for name, r in runs.items()}
 
 
 @pytest.mark.slow
@@ -174,6 +177,11 @@ def test_figure_13_1_reinforce_approaches_v_star(curves):
     # that mean over seeds is about 0.15); we allow v* - 1.5.
     assert -90 < curves["2^-13"][:10].mean() < -65
     assert curves["2^-13"][-100:].mean() > pg_figures.V_STAR - 1.5
+    assert curves["2^-12"][-100:].mean() > pg_figures.V_STAR - 1.5
+    # The smaller the step size the slower the climb, as in the book's figure: over episodes
+    # 201-300 our means are about -16, -23 and -34; at episode 1000 2^-14 is still about 3 below v*.
+    assert curves["2^-14"][-100:].mean() < pg_figures.V_STAR - 2
+    assert curves["2^-12"][200:300].mean() > curves["2^-13"][200:300].mean() > curves["2^-14"][200:300].mean()
 
 
 @pytest.mark.slow
