@@ -47,6 +47,14 @@ def _mc_discounted():
     return {"true_value": true_value, "tolerance": 5 * spread / np.sqrt(2000)}
 
 
+def _walk_errors():
+    """Standard errors of mc_value_estimate on the random walk, gamma 1, rng = default_rng(4)."""
+    env = gym.make("rlcourse/RandomWalk-v0")
+    return {"walk_errors": [float(intro.mc_value_estimate(env, intro.uniform_random_policy(2), 1.0, n,
+                                                          np.random.default_rng(4), seed=5)[1])
+                            for n in (60, 2, 3)]}
+
+
 ASSIGNMENT = Assignment("ch01_intro", [
     introduction("Chapter 1 exercises: interaction, returns and values", """
         Use only the random generator `rng` that you are given, never `np.random.seed` or numpy's
@@ -94,6 +102,12 @@ ASSIGNMENT = Assignment("ch01_intro", [
         check_equal(episode.actions, $left_actions, "actions of an always-left episode")
         check_close(episode.rewards, $left_rewards, "rewards of an always-left episode")
         check_equal(episode.truncated, 0, "truncated, for an episode that reached a terminal state")
+        # The time limit falls on the very step that reaches the terminal state: step() returns
+        # terminated and truncated both true, and the episode ended because it terminated.
+        edge = run_episode(gym.make("rlcourse/RandomWalk-v0", max_episode_steps=3), lambda observation, rng: 0,
+                           np.random.default_rng(1), seed=1)
+        check_equal(edge.truncated, 0, "truncated, for an episode that reached a terminal state on the "
+                    "last step its time limit allowed")
     """, expected=_scripted_episodes),
     Test("run_episode_truncates", 1, visible="""
         # Stepping right then left forever never terminates: a 4-step time limit must end it.
@@ -141,7 +155,7 @@ ASSIGNMENT = Assignment("ch01_intro", [
                     "discounted_returns([1, 2, 3], gamma=0)")
     """, hidden="""
         check_close(discounted_returns([2, 0, 1, 3], 0.5), $integer_returns,
-                    "discounted_returns([2, 0, 1, 3], gamma=0.5), integer rewards")
+                    "discounted_returns of 4 integer rewards (python ints), gamma=0.5: the returns must be floats")
     """, expected=_small_returns),
     Test("discounted_returns_long", 2, visible="""
         check_close(discounted_returns([0.0, 0.0, 0.0, 1.0], 0.9), [0.729, 0.81, 0.9, 1.0],
@@ -178,7 +192,18 @@ ASSIGNMENT = Assignment("ch01_intro", [
         check_between(discounted, 0.0, 0.45, "MC estimate of v(C), gamma=0.9")
     """, hidden="""
         check_between(discounted, $true_value - $tolerance, $true_value + $tolerance,
-                      "MC estimate of v(C), gamma=0.9, 2000 episodes (exact value $true_value)")
+                      "MC estimate of v(C), gamma=0.9, 2000 episodes, against the exact v(C)")
+        # Only the first reset gets the seed: mc_value_estimate's resets, against the seeds that
+        # your run_episode passes to reset for seed=5 and for seed=None.
+        alone = StepBudget(gym.make("rlcourse/RandomWalk-v0"), limit=1000, message="an episode never ended")
+        run_episode(alone, uniform_random_policy(2), np.random.default_rng(4), seed=5)
+        run_episode(alone, uniform_random_policy(2), np.random.default_rng(4), seed=None)
+        first, later = alone.reset_seeds[:len(alone.reset_seeds) // 2], alone.reset_seeds[len(alone.reset_seeds) // 2:]
+        walk = StepBudget(gym.make("rlcourse/RandomWalk-v0"), limit=1000, message="an episode never ended")
+        mc_value_estimate(walk, uniform_random_policy(2), 0.9, 4, np.random.default_rng(4), seed=5)
+        check_equal(int(walk.reset_seeds == first + 3 * later), 1,
+                    "whether mc_value_estimate(env, pi, 0.9, 4 episodes, rng, seed=5) resets with seed=5 "
+                    "once, first, and with seed=None after that (1 = yes)")
     """, expected=_mc_discounted),
     Test("mc_standard_error", 1, visible="""
         # With gamma = 1 every return is 0 or 1, half of each: standard deviation 1/2, so the
@@ -191,5 +216,12 @@ ASSIGNMENT = Assignment("ch01_intro", [
         _, standard_error = mc_value_estimate(env, uniform_random_policy(2), 1.0, 500,
                                               np.random.default_rng(3), seed=3)
         check_between(standard_error, 0.018, 0.027, "standard error of the MC estimate, 500 episodes")
-    """),
+        # Exactly, on small cases: the random walk is deterministic and the random policy draws
+        # one number per step from rng, so the returns, and their sample standard deviation
+        # (ddof=1) over sqrt(n), are fixed by the rng's seed.
+        errors = [mc_value_estimate(env, uniform_random_policy(2), 1.0, n, np.random.default_rng(4), seed=5)[1]
+                  for n in (60, 2, 3)]
+        check_close(errors, $walk_errors, "standard errors of MC estimates of 60, 2 and 3 random-walk "
+                    "episodes (gamma 1), the policy drawing from rng = default_rng(4)")
+    """, expected=_walk_errors),
 ])
