@@ -10,6 +10,7 @@ parts:
       - file: book/ch03_dp
       - file: book/ch04_td
       - file: book/ch05_fa
+      - file: book/ch06_pg
       - file: book/ch07_mbrl
   - caption: Exercises
     chapters:
@@ -18,6 +19,7 @@ parts:
       - file: book/exercises/ch03_dp
       - file: book/exercises/ch04_td
       - file: book/exercises/ch05_fa
+      - file: book/exercises/ch06_pg
       - file: book/exercises/ch07_mbrl
   - caption: Reference
     chapters:
