@@ -1,10 +1,11 @@
 """Chapter 2 exercises: estimates, action selection, Bayesian and gradient bandits, the runner."""
 import math
+import textwrap
 
 import numpy as np
 
 from autograder.spec import Assignment, Code, Exercise, Given, Markdown, Test, introduction
-from rlcourse.envs import GaussianBandits
+from rlcourse.envs import BernoulliBandits, GaussianBandits
 from solutions import bandits as ref
 
 
@@ -70,7 +71,39 @@ def _gradient_cases():
     return {"preferences": preferences, "actions": actions, "rewards": rewards, "baseline": baseline,
             "updated": ref.gradient_bandit_update(preferences, actions, rewards, baseline, 0.25),
             "pi": ref.softmax(preferences),
-            "pi_large": ref.softmax(np.array([[1000.0, 999.0, 998.0], [-1000.0, -1000.0, -1001.0]]))}
+            "pi_large": ref.softmax(np.array([[1000.0, 999.0, 998.0], [-1000.0, -1000.0, -1001.0]])),
+            "pi_spread": ref.softmax(np.array(SPREAD_PREFERENCES))}
+
+
+# Preferences that spread over more than 710 within a row: exp of the spread overflows.
+SPREAD_PREFERENCES = [[800.0, 0.0, -5.0], [-2.0, 3.0, 760.0]]
+
+
+# A scripted agent of a hidden test, defined there with this source and run here for its
+# expected values.
+ALTERNATING_AGENT = '''
+class AlternatingAgent:
+    """Run i plays arm (t + i) % 2 at step t: the rewards and regrets change from step to step."""
+
+    def __init__(self, n_runs):
+        self.n_runs = n_runs
+
+    def act(self, t, rng):
+        return (t + np.arange(self.n_runs)) % 2
+
+    def learn(self, actions, rewards):
+        pass
+'''
+
+
+def _alternating_case():
+    """run_bandit's three averages for AlternatingAgent (3 runs, 5 steps) on arms paying 1 and 0."""
+    namespace = {"np": np}
+    exec(ALTERNATING_AGENT, namespace)  # our own source, as the test cell runs it
+    rng = np.random.default_rng(10)
+    result = ref.run_bandit(namespace["AlternatingAgent"](3), BernoulliBandits(3, [1.0, 0.0], rng), 5, rng)
+    return {"alt_reward": result.mean_reward, "alt_optimal": result.optimal_fraction,
+            "alt_regret": result.mean_regret}
 
 
 TESTBED_RUNS, TESTBED_SEEDS = 2000, 8
@@ -95,7 +128,8 @@ ASSIGNMENT = Assignment("ch02_bandits", [
         Every function works on one bandit, with values of shape `(k,)`, **and** on a batch of
         independent runs at once, shape `(n_runs, k)`: the last axis is always the arms. Numpy
         operations along `axis=-1` give you both for free. Draw random numbers only from the
-        `rng` you are given.
+        `rng` you are given. Arrays of values, counts and preferences are numpy arrays (the tests
+        never pass lists).
     """),
     Code("""
         from dataclasses import dataclass
@@ -168,9 +202,9 @@ ASSIGNMENT = Assignment("ch02_bandits", [
         # k = 3 and epsilon = 0.3: the greedy arm 2 with probability 1 - 0.3 + 0.1, the others 0.1.
         values = np.array([0.5, -1.0, 2.0])
         picks = [int(epsilon_greedy(values, 0.3, rng)) for _ in range(20000)]
-        check_share(picks, 2, 0.8, "share of the greedy arm 2 of [0.5, -1, 2], epsilon=0.3")
-        check_share(picks, 0, 0.1, "share of arm 0 of [0.5, -1, 2], epsilon=0.3")
-        check_share(picks, 1, 0.1, "share of arm 1 of [0.5, -1, 2], epsilon=0.3")
+        check_share(picks, 2, 0.8, "share of the greedy arm among 3 arms, epsilon=0.3")
+        check_share(picks, 0, 0.1, "share of a non-greedy arm (arm 0) among 3 arms, epsilon=0.3")
+        check_share(picks, 1, 0.1, "share of a non-greedy arm (arm 1) among 3 arms, epsilon=0.3")
     """),
     Test("epsilon_greedy_batch", 1, visible="""
         # On a batch, every run tosses its own coin: with epsilon = 0.5 some runs explore and
@@ -274,7 +308,9 @@ ASSIGNMENT = Assignment("ch02_bandits", [
         check_close(softmax($preferences), $pi, "softmax of a batch of 8 random preference vectors")
         check_close(softmax(np.array([[1000.0, 999.0, 998.0], [-1000.0, -1000.0, -1001.0]])), $pi_large,
                     "softmax of preferences near +1000 and -1000 (no overflow, no division by 0)")
-    """, expected=_gradient_cases),
+        check_close(softmax(np.array($spread_preferences)), $pi_spread,
+                    "softmax of 2 rows whose preferences spread over more than 710 (exp of the spread overflows)")
+    """, expected=lambda: {**_gradient_cases(), "spread_preferences": SPREAD_PREFERENCES}),
     Exercise(ref.gradient_bandit_update),
     Test("gradient_update_values", 2, visible="""
         # pi = 1/3 each; R - baseline = 1.5: the chosen arm gains 0.1 * 1.5 * 2/3, the others lose 0.1 * 1.5 / 3.
@@ -326,10 +362,17 @@ ASSIGNMENT = Assignment("ch02_bandits", [
         result = run_bandit(agent, BernoulliBandits(2, [0.0, 1.0], rng), 3, rng)
         check_equal(agent.times, [1, 2, 3], "the t passed to agent.act over 3 steps")
         check_close(agent.rewards, np.ones((3, 2)), "the rewards passed to agent.learn, always the paying arm")
-        check_close(result.mean_reward, np.ones(3), "mean_reward when always playing the arm that pays 1")
+        check_close(result.mean_reward, np.ones(3), "mean_reward when always playing an arm with a fixed payoff")
         check_close(result.optimal_fraction, np.ones(3), "optimal_fraction when always playing the best arm")
         check_close(result.mean_regret, np.zeros(3), "mean_regret when always playing the best arm")
-    """),
+        # Three runs that switch arms at every step: each step's averages go into that step's entry.
+""" + textwrap.indent(ALTERNATING_AGENT.strip(), " " * 8) + """
+
+        result = run_bandit(AlternatingAgent(3), BernoulliBandits(3, [1.0, 0.0], rng), 5, rng)
+        check_close(result.mean_reward, $alt_reward, "mean_reward at each of 5 steps, runs switching arms every step")
+        check_close(result.optimal_fraction, $alt_optimal, "optimal_fraction at each of 5 steps, runs switching arms")
+        check_close(result.mean_regret, $alt_regret, "mean_regret at each of 5 steps, runs switching arms")
+    """, expected=_alternating_case),
     Test("run_bandit_testbed", 2, visible="""
         # Fig 2.2 of Sutton & Barto: over the last 100 of 1000 steps, epsilon = 0.1 averages about
         # 1.35 reward and takes the optimal action about 80% of the time.
