@@ -34,7 +34,7 @@ benchmarks: $(STAMP)
 	for script in benchmarks/bench_*.py; do $(VENV)/bin/python $$script || exit 1; done
 
 notebooks: $(STAMP)
-	$(VENV)/bin/python -m autograder.notebooks
+	$(VENV)/bin/python -m autograder.authoring.notebooks
 
 # Mutation score of every assignment (slow, not part of `make test`); e.g.
 #   make mutation MUTATION_ARGS="ch02_bandits --max 60 --seed 1"

@@ -12,7 +12,7 @@
     rl-course-grade feedback COURSE_DIR ASSIGNMENT
 
 Every command takes ``--db URL`` to use another gradebook than the one the course names. The
-grading limits (``autograder.limits``) are set once by ``setup`` and kept in the course's
+grading limits (``autograder.grading.limits``) are set once by ``setup`` and kept in the course's
 ``nbgrader_config.py``; ``grade`` may change the two time limits for one run.
 """
 import argparse
@@ -20,12 +20,12 @@ import os
 import sys
 from pathlib import Path
 
-from autograder import slurm
-from autograder.class_grading import Batch, class_status, grade_class
-from autograder.course import Course, CourseError, configured_limits
-from autograder.exporting import export_with_status
-from autograder.limits import Limits
-from autograder.status import GRADED
+from autograder.grading import slurm
+from autograder.grading.class_grading import Batch, class_status, grade_class
+from autograder.grading.course import Course, CourseError, configured_limits
+from autograder.grading.exporting import export_with_status
+from autograder.grading.limits import Limits
+from autograder.grading.status import GRADED
 
 DEFAULTS = Limits()
 

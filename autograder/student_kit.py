@@ -24,8 +24,8 @@ import tempfile
 import zipfile
 from pathlib import Path
 
-from autograder.course import Course, CourseError
-from autograder.notebooks import NOTEBOOKS, REPO
+from autograder.grading.course import Course, CourseError
+from autograder.paths import NOTEBOOKS, REPO
 
 REQUIREMENTS = ("requirements-student.txt", "requirements-student-torch.txt")
 STUDENT_PACKAGE = REPO / "rlcourse"

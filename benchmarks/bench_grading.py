@@ -26,9 +26,9 @@ sys.path.insert(0, str(REPO))
 import nbformat  # noqa: E402
 
 from autograder import cli  # noqa: E402
-from autograder.course import Course  # noqa: E402
-from autograder.notebooks import all_assignments  # noqa: E402
-from autograder.submissions import collect  # noqa: E402
+from autograder.grading.course import Course  # noqa: E402
+from autograder.authoring.notebooks import all_assignments  # noqa: E402
+from autograder.grading.submissions import collect  # noqa: E402
 from tests.grading import planted, submission  # noqa: E402
 
 NAME = "ch02_bandits"

@@ -5,7 +5,7 @@ from pathlib import Path
 import nbformat
 
 from autograder import cli
-from autograder.notebooks import all_assignments
+from autograder.authoring.notebooks import all_assignments
 from tests.grading import planted, submission
 
 NAME = "ch01_intro"

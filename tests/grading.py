@@ -4,7 +4,7 @@ import re
 
 import nbformat
 
-from autograder.notebooks import path_of
+from autograder.authoring.notebooks import path_of
 
 
 def solution_cells(notebook) -> dict:

@@ -13,7 +13,7 @@ import pytest
 import yaml
 from bs4 import BeautifulSoup
 
-from autograder.notebooks import REPO, all_assignments
+from autograder.authoring.notebooks import REPO, all_assignments
 from tests.grading import secret_lines
 
 HTML = REPO / "_build" / "html"

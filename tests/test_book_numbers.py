@@ -326,7 +326,7 @@ import re  # noqa: E402
 import nbformat  # noqa: E402
 import yaml  # noqa: E402
 
-from autograder.notebooks import REPO  # noqa: E402
+from autograder.authoring.notebooks import REPO  # noqa: E402
 
 # Forms of the notation the course retired for Sutton & Barto's (v_pi, q_pi, v_*, q_*, G_{t:t+n}).
 RETIRED = {

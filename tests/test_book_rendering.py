@@ -14,7 +14,7 @@ import pytest
 import websocket
 import yaml
 
-from autograder.notebooks import REPO
+from autograder.authoring.notebooks import REPO
 
 HTML = REPO / "_build" / "html"
 # The chapters the book publishes: those in the table of contents.

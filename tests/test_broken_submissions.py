@@ -14,10 +14,10 @@ import nbformat
 import pytest
 
 from autograder import cli
-from autograder.class_grading import _job_prefix
-from autograder.course import Course
-from autograder.notebooks import path_of
-from autograder.processes import marked
+from autograder.grading.class_grading import _job_prefix
+from autograder.grading.course import Course
+from autograder.authoring.notebooks import path_of
+from autograder.grading.sandbox.processes import marked
 from tests.classroom import (ASSIGNMENT, MAX_SCORE, NAME, cell, honest_class, new_course,
                              processes_with, release_of, write_flat, write_zip)
 from tests.grading import submission, tampered

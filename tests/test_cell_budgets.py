@@ -12,8 +12,8 @@ import nbformat
 import pytest
 from nbclient import NotebookClient
 
-from autograder.limits import Limits
-from autograder.notebooks import all_assignments, path_of
+from autograder.grading.limits import Limits
+from autograder.authoring.notebooks import all_assignments, path_of
 
 BUDGET = Limits().cell_seconds / 10  # CPU seconds
 TICKS = os.sysconf("SC_CLK_TCK")

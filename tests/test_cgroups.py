@@ -14,8 +14,9 @@ from pathlib import Path
 
 import pytest
 
-from autograder import cgroups, sandbox
-from autograder.limits import Limits
+from autograder.grading.sandbox import cgroups
+from autograder.grading import sandbox
+from autograder.grading.limits import Limits
 
 LIMIT = 64 * 1024 ** 2  # bytes: small, so that going over it costs little
 CHILD_MARKER = "rl-course-cgroup-test-child"
@@ -138,7 +139,7 @@ def test_without_cgroups_kernels_get_none_and_the_log_says_so_once(tmp_path, mon
 
 
 def test_the_launcher_does_not_start_a_kernel_outside_the_cgroup_it_was_given(tmp_path):
-    launched = subprocess.run([sys.executable, "-m", "autograder.sandbox_launcher",
+    launched = subprocess.run([sys.executable, "-m", "autograder.grading.sandbox.launcher",
                                "--cgroup", "/nonexistent/cgroup", "-f", str(tmp_path / "k.json")],
                               capture_output=True, text=True, timeout=60)
     assert launched.returncode == 1

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from autograder.notebooks import REPO
+from autograder.authoring.notebooks import REPO
 from tools import subset_cjk_font as cjk
 
 HTML = REPO / "_build" / "html"

@@ -14,10 +14,10 @@ import nbformat
 import pytest
 
 from autograder import cli
-from autograder.class_grading import _job_prefix, grade_class
-from autograder.course import Course, verdicts_dir
-from autograder.processes import marked
-from autograder.submissions import collect
+from autograder.grading.class_grading import _job_prefix, grade_class
+from autograder.grading.course import Course, verdicts_dir
+from autograder.grading.sandbox.processes import marked
+from autograder.grading.submissions import collect
 from tests.classroom import NAME, honest_class, new_course, processes_with, release_of, write_flat
 
 
@@ -93,13 +93,13 @@ def test_kill_9_in_the_middle_then_resume(honest, tmp_path):
     course = Course(course_root)
     prefix = _job_prefix(course, NAME)
     for _ in range(100):  # workers die with the coordinator; kernels with their worker
-        if not processes_with(f"autograder.worker {course_root}") and not marked(prefix):
+        if not processes_with(f"autograder.grading.worker {course_root}") and not marked(prefix):
             break
         time.sleep(0.2)
-    assert processes_with(f"autograder.worker {course_root}") == []
+    assert processes_with(f"autograder.grading.worker {course_root}") == []
     assert marked(prefix) == []
     with course.gradebook() as gradebook:  # every grade there is whole and has its status
-        from autograder import status
+        from autograder.grading import status
         done = status.read(gradebook.db, NAME)
         for submission in gradebook.find_assignment(NAME).submissions:
             assert done[(NAME, submission.student.id)].status == "graded"

@@ -28,8 +28,8 @@ import nbformat
 import pytest
 
 import autograder
-from autograder.course import verdicts_dir
-from autograder.notebooks import path_of
+from autograder.grading.course import verdicts_dir
+from autograder.authoring.notebooks import path_of
 from tests.classroom import (ASSIGNMENT, MAX_SCORE, NAME, cell, new_course, release_of,
                              write_flat)
 from tests.grading import submission

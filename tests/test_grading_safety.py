@@ -11,15 +11,15 @@ from pathlib import Path
 import nbformat
 import pytest
 
-from autograder import class_grading
-from autograder.class_grading import grade_fingerprint, worker_environment
-from autograder.inspection import inspect_submission
-from autograder.judging import HIDDEN_FAILURE
-from autograder.limits import Limits
-from autograder.outcome import reason_of_failure
-from autograder.preprocessors import (HIDDEN_BEGIN, HIDDEN_END, JudgeHiddenTests,
+from autograder.grading import class_grading
+from autograder.grading.class_grading import grade_fingerprint, worker_environment
+from autograder.grading.inspection import inspect_submission
+from autograder.grading.judging import HIDDEN_FAILURE
+from autograder.grading.limits import Limits
+from autograder.grading.outcome import reason_of_failure
+from autograder.grading.preprocessors import (HIDDEN_BEGIN, HIDDEN_END, JudgeHiddenTests,
                                       SplitHiddenTests, public_outputs)
-from autograder.safe_files import UnsafeFile, read_member, read_regular, replace_folder_with_file
+from autograder.grading.safe_files import UnsafeFile, read_member, read_regular, replace_folder_with_file
 from rlcourse.reports import MIME_TYPE, encode
 
 

@@ -15,8 +15,8 @@ import sys
 import pytest
 
 from autograder import cli
-from autograder.course import Course
-from autograder.notebooks import all_assignments
+from autograder.grading.course import Course
+from autograder.authoring.notebooks import all_assignments
 from tests.classroom import cell, release_of, write_flat
 from tests.grading import planted, submission
 

@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 from nbclient import NotebookClient
 
-from autograder.judging import Verdict, judge, split_hidden
-from autograder.preprocessors import JudgeHiddenTests, scored_copy
+from autograder.authoring.hidden_checks import split_hidden
+from autograder.grading.judging import Verdict, judge
+from autograder.grading.preprocessors import JudgeHiddenTests, scored_copy
 from rlcourse.reports import MIME_TYPE, ReportError, decode, encode
 from tests.classroom import ASSIGNMENT, new_course, release_of
 from tests.grading import tampered

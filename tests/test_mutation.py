@@ -8,7 +8,7 @@ import textwrap
 
 import pytest
 
-from autograder.notebooks import all_assignments
+from autograder.authoring.notebooks import all_assignments
 from tests.conftest import REPO
 
 _SPEC = importlib.util.spec_from_file_location("mutation", REPO / "tools" / "mutation.py")

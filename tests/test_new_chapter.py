@@ -6,7 +6,7 @@ import sys
 import nbformat
 import pytest
 
-from autograder.notebooks import REPO, build
+from autograder.authoring.notebooks import REPO, build
 
 TOOL = REPO / "tools" / "new_chapter.py"
 AUDIT = REPO / "tools" / "audit_notebooks.py"

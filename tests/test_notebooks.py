@@ -8,8 +8,8 @@ import sys
 import nbformat
 import pytest
 
-from autograder.notebooks import REPO, all_assignments, build, exercise_source, literal, path_of, render
-from autograder.spec import Assignment, Exercise, Test
+from autograder.authoring.notebooks import REPO, all_assignments, build, exercise_source, literal, path_of, render
+from autograder.authoring.spec import Assignment, Exercise, Test
 
 ASSIGNMENTS = all_assignments()
 

@@ -13,8 +13,8 @@ import nbformat
 import pytest
 
 from autograder import cli
-from autograder.course import Course
-from autograder.notebooks import all_assignments
+from autograder.grading.course import Course
+from autograder.authoring.notebooks import all_assignments
 from tests.grading import planted, secret_lines, submission, tampered
 
 ASSIGNMENTS = all_assignments()

@@ -13,7 +13,7 @@ from sqlalchemy import create_engine, text
 from sqlalchemy.engine import make_url
 
 from autograder import cli
-from autograder.course import Course
+from autograder.grading.course import Course
 from tests.classroom import ASSIGNMENT, MAX_SCORE, NAME, new_course, release_of, write_flat
 from tests.grading import submission
 

@@ -19,12 +19,14 @@ import pytest
 from jupyter_core.paths import jupyter_runtime_dir
 
 import autograder
-from autograder import cgroups, class_grading, cli
-from autograder.course import Course, StepResult, configured_limits
-from autograder.limits import Limits
-from autograder.notebooks import path_of
-from autograder.outcome import out_of_memory_reason, outcome_of
-from autograder.sandbox import KernelReport
+from autograder.grading.sandbox import cgroups
+from autograder.grading import class_grading
+from autograder import cli
+from autograder.grading.course import Course, StepResult, configured_limits
+from autograder.grading.limits import Limits
+from autograder.authoring.notebooks import path_of
+from autograder.grading.outcome import out_of_memory_reason, outcome_of
+from autograder.grading.sandbox import KernelReport
 from tests.classroom import (ASSIGNMENT, MAX_SCORE, NAME, cell, new_course, processes_with,
                              release_of, write_flat)
 from tests.grading import submission
@@ -294,7 +296,7 @@ def test_memory_limit_is_a_course_setting(tmp_path):
     assert configured_limits(tmp_path / "course").memory_bytes == 1024 ** 3
     settings = Course(tmp_path / "course").settings()
     assert Limits.from_json(settings["SandboxKernelManager"]["limits_json"]).memory_bytes == 1024 ** 3
-    assert "autograder.sandbox.SandboxedExecute" in settings["Autograde"]["autograde_preprocessors"]
+    assert "autograder.grading.sandbox.SandboxedExecute" in settings["Autograde"]["autograde_preprocessors"]
     assert (tmp_path / "course" / ".grading" / "kernels" / "rl-course-sandbox" / "kernel.json").is_file()
     assert MEMORY_LIMIT == 2 * 1024 ** 3
 

@@ -20,8 +20,8 @@ from sqlalchemy import create_engine, select, text
 from sqlalchemy.engine import make_url
 
 from autograder import cli
-from autograder.class_grading import batch_of, class_status
-from autograder.course import Course
+from autograder.grading.class_grading import batch_of, class_status
+from autograder.grading.course import Course
 from nbgrader.api import SubmittedAssignment
 from tests.classroom import ASSIGNMENT, NAME, honest_class, processes_with, release_of, write_flat
 from tests.grading import submission

@@ -23,7 +23,7 @@ from pathlib import Path
 import nbformat
 import pytest
 
-from autograder.notebooks import all_assignments
+from autograder.authoring.notebooks import all_assignments
 from autograder.student_kit import write_kit
 from tests.grading import submission
 

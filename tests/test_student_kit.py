@@ -13,8 +13,8 @@ import pytest
 from packaging.requirements import Requirement
 
 from autograder import cli
-from autograder.course import CourseError
-from autograder.notebooks import NOTEBOOKS, REPO
+from autograder.grading.course import CourseError
+from autograder.authoring.notebooks import NOTEBOOKS, REPO
 from autograder.student_kit import REQUIREMENTS, check_kit, write_kit
 
 PACKAGE = REPO / "rlcourse"

@@ -21,7 +21,7 @@ sys.path.insert(0, str(REPO))
 
 import nbformat  # noqa: E402
 
-from autograder.course import Course  # noqa: E402
+from autograder.grading.course import Course  # noqa: E402
 
 EXERCISES = REPO / "book" / "exercises"
 BUILD = REPO / "_build"

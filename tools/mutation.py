@@ -298,7 +298,7 @@ def grade(assignment, mutants, workdir: Path, workers: int, cell_timeout: int,
     import nbformat
 
     from autograder import cli
-    from autograder.course import Course
+    from autograder.grading.course import Course
     from tests.grading import submission
 
     course_dir, folder = workdir / "course", workdir / "submissions"
@@ -409,7 +409,7 @@ def main(argv=None) -> int:
     parser.add_argument("--json", type=Path, default=None, help="also write the summaries here")
     args = parser.parse_args(argv)
 
-    from autograder.notebooks import all_assignments
+    from autograder.authoring.notebooks import all_assignments
 
     chosen = [a for a in all_assignments() if not args.names or a.name in args.names]
     unknown = set(args.names) - {a.name for a in chosen}

@@ -56,7 +56,7 @@ the generator to draw from); its body becomes the notebook's solution region.
 
 SPEC = '''\
 """Chapter {number} exercises: {title}."""
-from autograder.spec import Assignment, Code, Exercise, Markdown, Test, introduction  # noqa: F401
+from autograder.authoring.spec import Assignment, Code, Exercise, Markdown, Test, introduction  # noqa: F401
 from solutions import {topic}  # noqa: F401
 
 ASSIGNMENT = Assignment("{key}", [

@@ -13,7 +13,7 @@ import numpy as np
 import torch
 
 import rlcourse  # noqa: F401  (registers the environments)
-from autograder.spec import Assignment, Code, Exercise, Given, Markdown, Test, introduction
+from autograder.authoring.spec import Assignment, Code, Exercise, Given, Markdown, Test, introduction
 from solutions import dqn, linear_fa as fa, tile_coding as tc
 
 torch.set_num_threads(1)

@@ -2,7 +2,7 @@
 import tempfile
 from pathlib import Path
 
-from autograder import status as statuses
+from autograder.grading import status as statuses
 
 
 def export_with_status(course, path) -> Path:

@@ -16,7 +16,7 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from autograder.course import CourseError, configured_db_url
+from autograder.grading.course import CourseError, configured_db_url
 
 SQLITE_REFUSED = ("a Slurm job array needs a PostgreSQL gradebook: its tasks write at the same "
                   "time from several machines, and a shared sqlite file on a network file system "

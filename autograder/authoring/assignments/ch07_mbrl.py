@@ -3,7 +3,7 @@ import numpy as np
 import torch
 
 import rlcourse  # noqa: F401  (registers the environments)
-from autograder.spec import Assignment, Code, Exercise, Given, Markdown, Test, introduction
+from autograder.authoring.spec import Assignment, Code, Exercise, Given, Markdown, Test, introduction
 from solutions import dp, dyna, model_learning as ml, td_control
 
 torch.set_num_threads(1)

@@ -4,7 +4,7 @@ import textwrap
 
 import numpy as np
 
-from autograder.spec import Assignment, Code, Exercise, Given, Markdown, Test, introduction
+from autograder.authoring.spec import Assignment, Code, Exercise, Given, Markdown, Test, introduction
 from rlcourse.envs import BernoulliBandits, GaussianBandits
 from solutions import bandits as ref
 

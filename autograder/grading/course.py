@@ -19,9 +19,9 @@ from nbgrader.coursedir import CourseDirectory
 from nbgrader.plugins.export import CsvExportPlugin
 from traitlets.config import Config, PyFileConfigLoader
 
-from autograder import judging, sandbox
-from autograder.limits import Limits
-from autograder.notebooks import NOTEBOOKS
+from autograder.grading import judging, sandbox
+from autograder.grading.limits import Limits
+from autograder.paths import NOTEBOOKS
 
 COURSE_ID = "rl-course"
 
@@ -29,20 +29,20 @@ COURSE_ID = "rl-course"
 # their own and are judged outside the kernel, scores come from errors alone, outputs are
 # capped in size.
 AUTOGRADE_PREPROCESSORS = [
-    "autograder.preprocessors.SplitHiddenTests",
+    "autograder.grading.preprocessors.SplitHiddenTests",
     "nbgrader.preprocessors.Execute",
-    "autograder.preprocessors.JudgeHiddenTests",
+    "autograder.grading.preprocessors.JudgeHiddenTests",
     "nbgrader.preprocessors.IgnorePattern",
     "nbconvert.preprocessors.ClearMetadataPreprocessor",
-    "autograder.preprocessors.LimitOutputSize",
-    "autograder.preprocessors.SaveAutoGradesByErrors",
+    "autograder.grading.preprocessors.LimitOutputSize",
+    "autograder.grading.preprocessors.SaveAutoGradesByErrors",
     "nbgrader.preprocessors.AssignLatePenalties",
     "nbgrader.preprocessors.CheckCellMetadata",
 ]
 # nbgrader's feedback steps, with hidden tests (and tracebacks that quote them) removed.
 FEEDBACK_PREPROCESSORS = [
     "nbgrader.preprocessors.GetGrades",
-    "autograder.preprocessors.HideHiddenTests",
+    "autograder.grading.preprocessors.HideHiddenTests",
     "nbconvert.preprocessors.CSSHTMLHeaderPreprocessor",
 ]
 
@@ -66,7 +66,7 @@ def settings(root: Path, db_url: str | None = None, limits: Limits = Limits(),
     """nbgrader settings of a course rooted at ``root``: the one source for the API and the file.
 
     The ``Execute`` step starts the kernel; with ``sandboxed`` (always, except in the tests
-    that compare grades with and without it) it is ``autograder.sandbox.SandboxedExecute``,
+    that compare grades with and without it) it is ``autograder.grading.sandbox.SandboxedExecute``,
     whose kernels run confined and are held to ``limits`` (CPU time per cell and in all,
     memory and tasks of the kernel with all it starts); nbclient's own per-cell timeout is then
     the wall-clock ceiling.
@@ -90,7 +90,7 @@ def settings(root: Path, db_url: str | None = None, limits: Limits = Limits(),
 def _autograde_preprocessors(sandboxed: bool) -> list[str]:
     if not sandboxed:
         return AUTOGRADE_PREPROCESSORS
-    return [("autograder.sandbox.SandboxedExecute" if name == "nbgrader.preprocessors.Execute"
+    return [("autograder.grading.sandbox.SandboxedExecute" if name == "nbgrader.preprocessors.Execute"
              else name) for name in AUTOGRADE_PREPROCESSORS]
 
 
@@ -168,7 +168,7 @@ class Course:
 
         Running it again refreshes the source notebooks and keeps the gradebook. ``db_url``
         (SQLAlchemy URL, e.g. ``postgresql+psycopg://user@host/db``) replaces the sqlite file;
-        ``limits`` are what grading one submission is held to (``autograder.limits``).
+        ``limits`` are what grading one submission is held to (``autograder.grading.limits``).
         Each assignment's hidden-test verdicts (``<verdicts>/<assignment>.json``) are copied to
         ``.grading/verdicts/``, after checking that they were written for its notebook.
         """

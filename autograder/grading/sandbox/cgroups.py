@@ -12,7 +12,7 @@ When the OOM killer fires in a group, it kills one process (v1) and the kernel w
 without it (a ``multiprocessing`` pool then waits forever); :meth:`KernelCgroup.stop_on_oom`
 stops the whole group instead, as v2's ``memory.oom.group`` does.
 
-Only the standard library is used: ``autograder.sandbox_launcher`` imports this module to join
+Only the standard library is used: ``autograder.grading.sandbox.launcher`` imports this module to join
 the group before it starts the kernel.
 """
 import os

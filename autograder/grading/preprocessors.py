@@ -6,7 +6,7 @@
   hidden part's outputs, which feedback never shows.
 - ``JudgeHiddenTests`` (after ``Execute``) puts each hidden part back into its test cell and
   runs the cell's hidden verdicts in the grader's process on what the hidden part reported
-  (``autograder.judging``), marking the cell failed when one fails.
+  (``autograder.grading.judging``), marking the cell failed when one fails.
 - ``SaveAutoGradesByErrors`` grades a test cell by its errors only: nbgrader gives zero to any
   test cell that wrote to stderr, so a correct solution that prints a warning (its own, or one
   from numpy or gymnasium) would lose the points; and nbgrader reads a displayed number as
@@ -28,9 +28,9 @@ from nbgrader import utils
 from nbgrader.preprocessors import LimitOutput, NbGraderPreprocessor, SaveAutoGrades
 from traitlets import Integer, Unicode
 
-from autograder import judging
+from autograder.grading import judging
+from autograder.markers import CUT_MARK, HIDDEN_BEGIN, HIDDEN_END
 
-HIDDEN_BEGIN, HIDDEN_END = "### BEGIN HIDDEN TESTS", "### END HIDDEN TESTS"
 ANSI = re.compile(r"\x1b\[[0-9;]*m")
 
 
@@ -162,7 +162,7 @@ class LimitOutputSize(LimitOutput):
             for output in cell.outputs:
                 if output.output_type == "stream" and len(output.text) > self.max_chars:
                     cut = len(output.text) - self.max_chars
-                    output.text = output.text[:self.max_chars] + f"\n... {cut} more characters cut ...\n"
+                    output.text = output.text[:self.max_chars] + f"\n... {cut} {CUT_MARK}\n"
                 elif "data" in output:
                     size = sum(len(str(v)) for v in output.data.values())
                     if size > self.max_chars:

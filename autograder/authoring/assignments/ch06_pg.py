@@ -7,7 +7,7 @@ import numpy as np
 import torch
 
 import rlcourse  # noqa: F401  (registers the environments)
-from autograder.spec import Assignment, Code, Exercise, Given, Markdown, Test, introduction
+from autograder.authoring.spec import Assignment, Code, Exercise, Given, Markdown, Test, introduction
 from solutions import actor_critic as ac
 from solutions import ddpg
 from solutions import dqn

@@ -2,12 +2,12 @@
 
 nbgrader's ``Execute`` (here :class:`SandboxedExecute`) starts each kernel through
 :class:`SandboxKernelManager`, from the kernelspec ``rl-course-sandbox`` kept in
-``<course>/.grading/kernels/``; its command is ``autograder.sandbox_launcher``, which joins the
+``<course>/.grading/kernels/``; its command is ``autograder.grading.sandbox.launcher``, which joins the
 kernel's control group, sets the per-process memory limit and starts ``ipykernel`` inside
 bubblewrap.
 
 Memory: the kernel and every process it starts share one limit, enforced by a control group
-per kernel (``autograder.cgroups``); when they go over it, all of them are stopped and the
+per kernel (``autograder.grading.sandbox.cgroups``); when they go over it, all of them are stopped and the
 kernel's :class:`KernelReport` says so (the grading worker reads it with
 :func:`take_kernel_reports`). Each process on its own also has the limit as its address space
 (``RLIMIT_AS``), so one huge allocation is a ``MemoryError`` in the student's cell. On a machine
@@ -41,10 +41,10 @@ from jupyter_client.manager import AsyncKernelManager
 from nbgrader.preprocessors import Execute
 from traitlets import Unicode, default
 
-from autograder import cgroups
-from autograder.limits import Limits
-from autograder.outcome import TIMEOUT_ENAME
-from autograder.sandbox_launcher import (BWRAP, DEFAULT_MEMORY_LIMIT, NOBODY, SandboxError,
+from autograder.grading.sandbox import cgroups
+from autograder.grading.limits import Limits
+from autograder.grading.outcome import TIMEOUT_ENAME
+from autograder.grading.sandbox.launcher import (BWRAP, DEFAULT_MEMORY_LIMIT, NOBODY, SandboxError,
                                          as_user_args, bwrap_environment, capability_args,
                                          check_available, namespace_args)
 
@@ -182,7 +182,7 @@ def kernelspec() -> dict:
     Interrupts go as a message, on which the kernel signals itself: a SIGINT sent from outside
     to the kernel's process group would reach bwrap, which does not pass it on.
     """
-    return {"argv": ["python", "-m", "autograder.sandbox_launcher", "--memory-limit",
+    return {"argv": ["python", "-m", "autograder.grading.sandbox.launcher", "--memory-limit",
                      "{memory_limit}", "-f", "{connection_file}"],
             "display_name": "Python 3 (rl-course grading sandbox)",
             "language": "python",
@@ -210,7 +210,7 @@ class SandboxKernelManager(AsyncKernelManager):
     """
 
     limits_json = Unicode(Limits().to_json(), config=True,
-                          help="The grading limits (autograder.limits.Limits, as JSON).")
+                          help="The grading limits (autograder.grading.limits.Limits, as JSON).")
     kernels_dir = Unicode("", config=True, help="Folder holding the rl-course-sandbox kernelspec.")
 
     @property

@@ -1,9 +1,9 @@
 """What grading one submission came to: the record a worker sends, the recorder stores and the
-summary shows (the status words are those of ``autograder.status``)."""
+summary shows (the status words are those of ``autograder.grading.status``)."""
 import json
 from dataclasses import asdict, dataclass, field
 
-from autograder.status import GRADED, NOT_GRADED
+from autograder.grading.status import GRADED, NOT_GRADED
 
 
 @dataclass

@@ -1,13 +1,13 @@
 """Write the nbgrader source notebooks from the assignment specifications.
 
-    python -m autograder.notebooks [NAME ...]           # (re)write notebooks and verdicts
-    python -m autograder.notebooks --check [NAME ...]   # fail if a committed file is out of date
+    python -m autograder.authoring.notebooks [NAME ...]           # (re)write notebooks and verdicts
+    python -m autograder.authoring.notebooks --check [NAME ...]   # fail if a committed file is out of date
 
 A solution cell is the reference function's signature and docstring, then its body inside
 ``### BEGIN SOLUTION`` / ``### END SOLUTION``; nbgrader's release replaces that region with
 a stub. Test cells are locked, carry their points, and keep their hidden part between
 ``### BEGIN HIDDEN TESTS`` / ``### END HIDDEN TESTS``. The checks of a hidden part are moved out
-of the notebook (``autograder.judging``): the notebook reports the values, and
+of the notebook (``autograder.grading.judging``): the notebook reports the values, and
 ``autograder/verdicts/<name>.json`` holds the checks with their expected values.
 """
 import argparse
@@ -23,16 +23,17 @@ from string import Template
 import nbformat
 import numpy as np
 
-from autograder import assignments, judging
-from autograder.spec import Assignment, Code, Exercise, Given, Markdown, Test
+from autograder.authoring import assignments, hidden_checks
+from autograder.grading.judging import Verdict
+from autograder.markers import HIDDEN_BEGIN, HIDDEN_END, SOLUTION_BEGIN, SOLUTION_END
+from autograder.paths import NOTEBOOKS, REPO, VERDICTS
+from autograder.authoring.spec import Assignment, Code, Exercise, Given, Markdown, Test
 
-REPO = Path(__file__).resolve().parent.parent
-NOTEBOOKS = REPO / "notebooks"
 KERNELSPEC = {"display_name": "Python 3 (ipykernel)", "language": "python", "name": "python3"}
 
 
 def all_assignments() -> list[Assignment]:
-    """Every ``ASSIGNMENT`` in ``autograder.assignments``, in module-name (= chapter) order."""
+    """Every ``ASSIGNMENT`` in ``autograder.authoring.assignments``, in module-name (= chapter) order."""
     found = []
     for info in sorted(pkgutil.iter_modules(assignments.__path__), key=lambda m: m.name):
         module = importlib.import_module(f"{assignments.__name__}.{info.name}")
@@ -70,7 +71,7 @@ def exercise_source(function) -> str:
         raise ValueError(f"{function.__qualname__}: no body after the docstring")
     indent = " " * node.body[0].col_offset
     head, body = lines[:body_start], lines[body_start:]
-    return "\n".join(head + [f"{indent}### BEGIN SOLUTION"] + body + [f"{indent}### END SOLUTION"])
+    return "\n".join(head + [f"{indent}{SOLUTION_BEGIN}"] + body + [f"{indent}{SOLUTION_END}"])
 
 
 def _check_last_statement(test: Test, source: str) -> None:
@@ -82,16 +83,16 @@ def _check_last_statement(test: Test, source: str) -> None:
                          "nbgrader would take as partial credit")
 
 
-def test_source(test: Test) -> tuple[str, list[judging.Verdict]]:
+def test_source(test: Test) -> tuple[str, list[Verdict]]:
     """A test cell's source (visible part, then the kernel's side of the hidden part) and the
     verdicts that judge the hidden part outside the kernel."""
     values = {k: literal(v) for k, v in (test.expected() if test.expected else {}).items()}
     visible = Template(textwrap.dedent(test.visible).strip()).substitute(values)
     _check_last_statement(test, visible)
     hidden = Template(textwrap.dedent(test.hidden).strip()).substitute(values)
-    kernel_side, verdicts = judging.split_hidden(test.grade_id, hidden)
+    kernel_side, verdicts = hidden_checks.split_hidden(test.grade_id, hidden)
     _check_last_statement(test, kernel_side)
-    return f"{visible}\n\n### BEGIN HIDDEN TESTS\n{kernel_side}\n### END HIDDEN TESTS", verdicts
+    return f"{visible}\n\n{HIDDEN_BEGIN}\n{kernel_side}\n{HIDDEN_END}", verdicts
 
 
 def _meta(grade_id, *, grade=False, solution=False, locked=False, points=None):
@@ -143,7 +144,7 @@ def path_of(assignment: Assignment, root: Path = NOTEBOOKS) -> Path:
     return root / assignment.name / f"{assignment.name}.ipynb"
 
 
-def verdicts_path(assignment: Assignment, root: Path = judging.VERDICTS) -> Path:
+def verdicts_path(assignment: Assignment, root: Path = VERDICTS) -> Path:
     return root / f"{assignment.name}.json"
 
 
@@ -152,7 +153,7 @@ def render(assignment: Assignment) -> dict[Path, str]:
     notebook, verdicts = build(assignment)
     text = nbformat.writes(notebook) + "\n"
     return {path_of(assignment): text,
-            verdicts_path(assignment): judging.verdicts_text(text, verdicts)}
+            verdicts_path(assignment): hidden_checks.verdicts_text(text, verdicts)}
 
 
 def main(argv=None) -> int:
@@ -176,7 +177,7 @@ def main(argv=None) -> int:
                 path.write_text(text, encoding="utf-8")
                 print(f"wrote {path.relative_to(REPO)}")
     for path in stale:
-        print(f"out of date: {path.relative_to(REPO)} (run: python -m autograder.notebooks)")
+        print(f"out of date: {path.relative_to(REPO)} (run: python -m autograder.authoring.notebooks)")
     return 1 if stale else 0
 
 

@@ -1,15 +1,15 @@
 """A grading worker: one process that autogrades submissions one at a time, in its own scratch
 course directory, and reports each result as one JSON line.
 
-    python -m autograder.worker COURSE_ROOT SCRATCH ASSIGNMENT LIMITS_JSON JOB_PREFIX
+    python -m autograder.grading.worker COURSE_ROOT SCRATCH ASSIGNMENT LIMITS_JSON JOB_PREFIX
 
 It reads student ids, one per line, on stdin. The scratch directory is a course of its own (a
 copy of the sources, its own sqlite gradebook, made once with ``generate_assignment``), so
 workers never share a database or a file; the coordinator alone writes the class's gradebook.
-The kernel is started by nbgrader from the settings in ``autograder.course.settings``; what
+The kernel is started by nbgrader from the settings in ``autograder.grading.course.settings``; what
 the sandbox reports about it (a kernel stopped at its memory limit) goes into the result. At
 its start a worker removes what killed workers left behind
-(``autograder.sandbox.sweep_stale_kernels``).
+(``autograder.grading.sandbox.sweep_stale_kernels``).
 
 A worker keeps what does not change from one submission to the next: one ``NbGraderAPI``, one
 session on the scratch gradebook, the released notebook. The scratch gradebook is written
@@ -30,13 +30,13 @@ from pathlib import Path
 from sqlalchemy import event
 from sqlalchemy.engine import Engine
 
-from autograder.limits import Limits
-from autograder.processes import MARKER, die_with_parent, kill_marked
-from autograder.inspection import inspect_submission
-from autograder.outcome import outcome_of
-from autograder.results import Result
-from autograder.safe_files import UnsafeFile, read_regular, replace_folder_with_file
-from autograder.sandbox import sweep_stale_kernels, take_kernel_reports
+from autograder.grading.limits import Limits
+from autograder.grading.sandbox.processes import MARKER, die_with_parent, kill_marked
+from autograder.grading.inspection import inspect_submission
+from autograder.grading.outcome import outcome_of
+from autograder.grading.results import Result
+from autograder.grading.safe_files import UnsafeFile, read_regular, replace_folder_with_file
+from autograder.grading.sandbox import sweep_stale_kernels, take_kernel_reports
 
 
 def _unsynced_sqlite(connection, _record) -> None:
@@ -52,7 +52,7 @@ class Worker:
 
     def __init__(self, course_root: Path, scratch: Path, assignment: str, limits: Limits,
                  job_prefix: str):
-        from autograder.course import Course, verdicts_dir
+        from autograder.grading.course import Course, verdicts_dir
         import nbformat
         self.source_root, self.assignment, self.job_prefix = course_root, assignment, job_prefix
         ready = scratch / "ready"

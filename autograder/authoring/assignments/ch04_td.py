@@ -6,7 +6,7 @@ import gymnasium as gym
 import numpy as np
 
 import rlcourse  # noqa: F401  (registers the environments)
-from autograder.spec import Assignment, Code, Exercise, Given, Markdown, Test, introduction
+from autograder.authoring.spec import Assignment, Code, Exercise, Given, Markdown, Test, introduction
 from solutions import intro, mc_td, td_control as ref
 
 RANDOM_WALK_INIT = [0.0, 0.5, 0.5, 0.5, 0.5, 0.5, 0.0]

@@ -1,6 +1,6 @@
 """Hidden tests judged by the grader, outside the kernel that runs the student's code.
 
-When the notebook generator writes a hidden test, each top-level ``check_*(got, expected...)``
+When the notebook generator writes a hidden test (``autograder.authoring.hidden_checks``), each top-level ``check_*(got, expected...)``
 call in it becomes, in the notebook, ``report(key, got)`` (see ``rlcourse.reports``), and the
 check itself, with ``got`` in place of the value, becomes a :class:`Verdict` in
 ``autograder/verdicts/<assignment>.json``. The expected values are in that file alone, which the
@@ -8,7 +8,6 @@ sandboxed kernel cannot read. When a submission has run, :func:`judge` decodes t
 each test cell and runs its verdicts in the grader's own process, with its own numpy and checks,
 so no change the student's code made to its kernel can make a hidden test pass.
 """
-import ast
 import hashlib
 import json
 import re
@@ -20,10 +19,7 @@ import nbformat
 
 from rlcourse import checks, reports
 
-VERDICTS = Path(__file__).resolve().parent / "verdicts"
-# What a verdict's expected values may use besides literals.
-VERDICT_NAMES = {"np", "float", "int", "bool"}
-REPORT_IMPORT = "from rlcourse.reports import report"
+from autograder.paths import VERDICTS  # noqa: F401  (where course setup finds them)
 
 
 class JudgingError(RuntimeError):
@@ -44,75 +40,9 @@ class Verdict:
         eval(compile(self.check, f"<verdict {self.key}>", "eval"), namespace)  # our own code
 
 
-def _check_call(statement) -> ast.Call | None:
-    """The check call that ``statement`` is, or None."""
-    if (isinstance(statement, ast.Expr) and isinstance(statement.value, ast.Call)
-            and getattr(statement.value.func, "id", "").startswith("check_")):
-        return statement.value
-    return None
-
-
-def _names(node) -> set[str]:
-    return {n.id for n in ast.walk(node) if isinstance(n, ast.Name)}
-
-
-def split_hidden(grade_id: str, source: str) -> tuple[str, list[Verdict]]:
-    """The kernel's part of a hidden test and the verdicts the grader runs on its reports.
-
-    Every check in ``source`` must be a statement of its own at the top level, with literal
-    expected values (the ``got`` argument may use anything): a check inside a loop, or one
-    whose expected value the kernel computes, could only be judged inside the kernel.
-    """
-    tree = ast.parse(source)
-    lines = source.splitlines()
-    replaced, verdicts = {}, []
-    for statement in tree.body:
-        call = _check_call(statement)
-        if call is None:
-            nested = [n for n in ast.walk(statement) if isinstance(n, ast.Name) and n.id.startswith("check_")]
-            if nested:
-                raise ValueError(f"test {grade_id}, hidden line {statement.lineno}: {nested[0].id} is not a "
-                                 "statement of its own at the top level, so it cannot be judged outside the kernel")
-            continue
-        if not call.args or any(isinstance(a, ast.Starred) for a in call.args):
-            raise ValueError(f"test {grade_id}, hidden line {statement.lineno}: a check needs the value first")
-        got, rest = call.args[0], call.args[1:] + [k.value for k in call.keywords]
-        unknown = set().union(*(_names(node) for node in rest)) - VERDICT_NAMES if rest else set()
-        if unknown:
-            raise ValueError(f"test {grade_id}, hidden line {statement.lineno}: the expected values use "
-                             f"{sorted(unknown)} from the kernel; write them as literals ($placeholders)")
-        key = f"{grade_id}:{len(verdicts) + 1}"
-        check = ast.Call(call.func, [ast.Name("got")] + call.args[1:], call.keywords)
-        verdicts.append(Verdict(key, ast.unparse(check)))
-        indent = " " * statement.col_offset
-        replaced[statement.lineno - 1] = (statement.end_lineno,
-                                          f"{indent}report({key!r}, {ast.get_source_segment(source, got)})")
-    if not verdicts:
-        raise ValueError(f"test {grade_id}: its hidden part has no check, so nothing would be judged "
-                         "outside the kernel")
-    kernel, index = [REPORT_IMPORT], 0
-    while index < len(lines):
-        if index in replaced:
-            end, text = replaced[index]
-            kernel.append(text)
-            index = end
-        else:
-            kernel.append(lines[index])
-            index += 1
-    return "\n".join(kernel), verdicts
-
-
 def fingerprint(notebook_text: str) -> str:
     """What ties a verdicts file to the source notebook it was written for."""
     return hashlib.sha256(notebook_text.encode("utf-8")).hexdigest()
-
-
-def verdicts_text(notebook_text: str, verdicts: dict[str, list[Verdict]]) -> str:
-    """The verdicts file of a source notebook: {grade_id: [{key, check}]} and its fingerprint."""
-    document = {"notebook_sha256": fingerprint(notebook_text),
-                "cells": {grade_id: [{"key": v.key, "check": v.check} for v in cell]
-                          for grade_id, cell in verdicts.items()}}
-    return json.dumps(document, indent=1) + "\n"
 
 
 def load(path: Path, notebook_text: str | None = None) -> dict[str, list[Verdict]]:
@@ -123,7 +53,7 @@ def load(path: Path, notebook_text: str | None = None) -> dict[str, list[Verdict
         raise JudgingError(f"cannot read the hidden tests' verdicts {path}: {error}") from None
     if notebook_text is not None and document.get("notebook_sha256") != fingerprint(notebook_text):
         raise JudgingError(f"{path} was written for another version of the source notebook: "
-                           "run `make notebooks` (python -m autograder.notebooks)")
+                           "run `make notebooks` (python -m autograder.authoring.notebooks)")
     return {grade_id: [Verdict(v["key"], v["check"]) for v in cell]
             for grade_id, cell in document["cells"].items()}
 

@@ -4,10 +4,11 @@ import json
 import re
 from pathlib import Path
 
-from autograder.limits import Limits
-from autograder.safe_files import UnsafeFile, read_regular
-from autograder.results import Result
-from autograder.status import GRADED
+from autograder.grading.limits import Limits
+from autograder.grading.safe_files import UnsafeFile, read_regular
+from autograder.grading.results import Result
+from autograder.grading.status import GRADED
+from autograder.markers import CUT_MARK
 
 MAX_GRADED_NOTEBOOK_BYTES = 50 * 1000 ** 2  # the largest graded notebook the grader reads back
 
@@ -41,7 +42,7 @@ def notes_from_notebook(path: Path, limits: Limits) -> list[str]:
                 exited.append(_cell_name(cell, index))
             elif output.get("output_type") == "error" and output.get("ename") == "MemoryError":
                 memory.append(_cell_name(cell, index))
-            elif output.get("output_type") == "stream" and "more characters cut ..." in _text(output):
+            elif output.get("output_type") == "stream" and CUT_MARK in _text(output):
                 cut.append(_cell_name(cell, index))
     notes = []
     if stopped:
@@ -97,7 +98,7 @@ def outcome_of(student: str, step, graded_notebook: Path, limits: Limits, kernel
                notes=()) -> Result:
     """The ``Result`` of one nbgrader autograde step, with the inspection's ``notes`` first.
 
-    ``kernels`` are the ``autograder.sandbox.KernelReport`` of the kernels the step ran: one
+    ``kernels`` are the ``autograder.grading.sandbox.KernelReport`` of the kernels the step ran: one
     that went over its memory or CPU-time limit was stopped with everything it started, so the
     submission was not graded, whatever nbgrader made of the rest.
     """

@@ -20,11 +20,11 @@ from nbgrader import utils
 from nbgrader.api import Comment, Grade, Student, SubmittedAssignment, SubmittedNotebook, new_uuid
 from sqlalchemy import delete, insert, select, update
 
-from autograder import safe_files
-from autograder.course import CourseError
-from autograder.outcome import MAX_GRADED_NOTEBOOK_BYTES
-from autograder.results import Result
-from autograder import status as statuses
+from autograder.grading import safe_files
+from autograder.grading.course import CourseError
+from autograder.grading.outcome import MAX_GRADED_NOTEBOOK_BYTES
+from autograder.grading.results import Result
+from autograder.grading import status as statuses
 
 SUBMISSIONS, NOTEBOOKS = SubmittedAssignment.__table__, SubmittedNotebook.__table__
 GRADES, COMMENTS, STUDENTS = Grade.__table__, Comment.__table__, Student.__table__

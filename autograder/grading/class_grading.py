@@ -1,18 +1,18 @@
 """Grade a whole class: N worker processes, one writer of the gradebook, resumable.
 
 Design:
-- Each worker (``autograder.worker``) is a long-lived process with a scratch course directory
+- Each worker (``autograder.grading.worker``) is a long-lived process with a scratch course directory
   of its own (sources, sqlite gradebook), where nbgrader autogrades one submission at a time.
   Workers share no database and no file, so sqlite's single-writer locking never comes into
   play and a worker killed at any moment leaves nothing behind that matters.
 - This process alone writes the class's gradebook (sqlite or PostgreSQL): each result is one
-  transaction holding the cell grades and the status row (``autograder.recording``).
+  transaction holding the cell grades and the status row (``autograder.grading.recording``).
 - Each submission has a fingerprint (its bytes, the source notebook and its hidden-test
   verdicts, every grading limit, and the code that judges and scores: the check helpers, the
   report decoder, the judging and scoring steps); a submission whose fingerprint is already in
   the status table is not graded again, so a re-run is idempotent and a killed run resumes
   where it stopped.
-- A submission is held to its CPU-time limits in its kernel's cgroup (``autograder.sandbox``);
+- A submission is held to its CPU-time limits in its kernel's cgroup (``autograder.grading.sandbox``);
   past ``Limits.submission_wall_seconds`` of wall time in all (a kernel that only waits) its
   worker is killed with every process the submission started, and a fresh worker takes over.
   What a killed worker's kernel leaves behind (its private folder, its cgroup) is swept when a
@@ -40,17 +40,17 @@ from pathlib import Path
 import sqlalchemy
 from nbgrader.api import SubmittedAssignment
 
-from autograder import judging, preprocessors
-from autograder import status as statuses
-from autograder.course import CourseError, venv_path, verdicts_dir
-from autograder.limits import Limits
-from autograder.processes import kill_marked
-from autograder.progress import Progress, summary_table
-from autograder.recording import recorder
-from autograder.results import Result, SummaryRow
-from autograder.sandbox import sweep_stale_kernels
-from autograder.safe_files import UnsafeFile, read_regular
-from autograder.submissions import STUDENT_ID, collect, submitted_students
+from autograder.grading import judging, preprocessors
+from autograder.grading import status as statuses
+from autograder.grading.course import CourseError, venv_path, verdicts_dir
+from autograder.grading.limits import Limits
+from autograder.grading.sandbox.processes import kill_marked
+from autograder.grading.progress import Progress, summary_table
+from autograder.grading.recording import recorder
+from autograder.grading.results import Result, SummaryRow
+from autograder.grading.sandbox import sweep_stale_kernels
+from autograder.grading.safe_files import UnsafeFile, read_regular
+from autograder.grading.submissions import STUDENT_ID, collect, submitted_students
 from rlcourse import checks, reports
 
 WORKER_START_SECONDS = 300
@@ -89,7 +89,7 @@ def worker_environment() -> dict:
 
 
 class WorkerProcess:
-    """One ``autograder.worker`` subprocess, driven over its stdin and stdout."""
+    """One ``autograder.grading.worker`` subprocess, driven over its stdin and stdout."""
 
     def __init__(self, course, assignment: str, scratch: Path, job_prefix: str):
         self.course, self.assignment, self.scratch = course, assignment, scratch
@@ -100,7 +100,7 @@ class WorkerProcess:
         self.scratch.parent.mkdir(parents=True, exist_ok=True)
         log = open(self.scratch.with_suffix(".log"), "ab")
         self.process = subprocess.Popen(
-            [sys.executable, "-m", "autograder.worker", str(self.course.root), str(self.scratch),
+            [sys.executable, "-m", "autograder.grading.worker", str(self.course.root), str(self.scratch),
              self.assignment, self.course.limits.to_json(), self.job_prefix],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=log, env=worker_environment(),
             start_new_session=True, text=True, bufsize=1)

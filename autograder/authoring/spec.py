@@ -64,7 +64,7 @@ class Test:
     ``visible`` runs for the student before submission and should say what it expects.
     ``hidden`` is removed from the student's copy and runs only when grading; it needs at least
     one check, and each of its checks is judged by the grader outside the kernel
-    (``autograder.judging``), so it must be a top-level statement whose expected values are
+    (``autograder.grading.judging``), so it must be a top-level statement whose expected values are
     literals. Both may use ``$name`` placeholders, filled with Python literals of the values
     that ``expected()`` returns (computed by the reference solutions when the notebook is
     generated).

@@ -3,7 +3,7 @@ import gymnasium as gym
 import numpy as np
 
 import rlcourse  # noqa: F401  (registers the environments)
-from autograder.spec import Assignment, Code, Exercise, Given, Markdown, Test, introduction
+from autograder.authoring.spec import Assignment, Code, Exercise, Given, Markdown, Test, introduction
 from rlcourse.envs.tabular import FiniteMDP, from_toy_text
 from solutions import dp
 

@@ -13,8 +13,8 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from autograder.limits import Limits
-from autograder.safe_files import UnsafeFile, read_member, read_regular, replace_folder_with_file
+from autograder.grading.limits import Limits
+from autograder.grading.safe_files import UnsafeFile, read_member, read_regular, replace_folder_with_file
 
 STUDENT_ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
 

@@ -54,7 +54,7 @@ class Progress:
 
 
 def summary_table(rows: list, elapsed: float, skipped: int) -> str:
-    """``autograder.results.SummaryRow`` s -> a plain-text table with a tally."""
+    """``autograder.grading.results.SummaryRow`` s -> a plain-text table with a tally."""
     header = ("student", "status", "score", "reason / notes")
     cells = [(r.student, r.status, "" if r.score is None else f"{r.score:g}/{r.max_score:g}", r.detail)
              for r in rows]

@@ -1,6 +1,6 @@
 """The launcher of the sandboxed grading kernel (the command of the ``rl-course-sandbox`` kernelspec):
 
-    python -m autograder.sandbox_launcher --memory-limit BYTES [--cgroup DIR ...] [--uid UID]
+    python -m autograder.grading.sandbox.launcher --memory-limit BYTES [--cgroup DIR ...] [--uid UID]
         -f CONNECTION_FILE
 
 It moves itself into the kernel's control group (each ``--cgroup`` folder, made by the kernel
@@ -11,7 +11,7 @@ network, ipc, uts and cgroup namespaces with no capabilities: as ``--uid`` (an u
 user, when the grader runs as root), or in a user namespace of its own otherwise. bwrap itself is
 started with an almost empty environment: it is pid 1 of the sandbox, so the kernel can read
 its ``/proc/1/environ``. Only the standard library is imported here: it runs once per kernel.
-See ``autograder.sandbox`` for what the kernel can and cannot see.
+See ``autograder.grading.sandbox`` for what the kernel can and cannot see.
 """
 import argparse
 import importlib.util
@@ -21,9 +21,9 @@ import shutil
 import sys
 from pathlib import Path
 
-from autograder import cgroups
-from autograder.limits import Limits
-from autograder.processes import MARKER, die_with_parent
+from autograder.grading.sandbox import cgroups
+from autograder.grading.limits import Limits
+from autograder.grading.sandbox.processes import MARKER, die_with_parent
 
 DEFAULT_MEMORY_LIMIT = Limits().memory_bytes  # bytes: of each kernel process, and of its cgroup
 TMP_SIZE = 256 * 1024 ** 2  # the kernel's private /tmp lives in memory: keep it small
@@ -198,7 +198,7 @@ def limit_resources(memory_limit: int) -> None:
 
 def main(argv=None) -> None:
     """Replace this process by the sandboxed kernel (bwrap keeps the pid, so signals reach it)."""
-    parser = argparse.ArgumentParser(prog="python -m autograder.sandbox_launcher")
+    parser = argparse.ArgumentParser(prog="python -m autograder.grading.sandbox.launcher")
     parser.add_argument("--memory-limit", type=int, default=DEFAULT_MEMORY_LIMIT)
     parser.add_argument("--cgroup", action="append", default=[], metavar="DIR",
                         help="a folder of the kernel's control group to join (once per hierarchy)")
