@@ -1,4 +1,4 @@
-"""The kernels' control groups (autograder/cgroups.py): finding this process's groups, making a
+"""The kernels' control groups (autograder/grading/sandbox/cgroups.py): finding this process's groups, making a
 kernel's group with its limits, joining it, the OOM killer, stopping and removing it; the
 fallback where cgroups cannot be used; sweeping what a killed worker left behind.
 

@@ -38,7 +38,7 @@ def _audit(spec_text, folder):
 def test_the_scaffold_creates_the_chapter_files_and_refuses_to_overwrite(tmp_path):
     result = _scaffold(tmp_path, "ch09_traces", "Eligibility traces")
     assert result.returncode == 0, result.stderr
-    created = {"book/ch09_traces.md", "solutions/traces.py", "autograder/assignments/ch09_traces.py",
+    created = {"book/ch09_traces.md", "solutions/traces.py", "autograder/authoring/assignments/ch09_traces.py",
                "tests/submissions/ch09_traces.py", "tests/test_traces.py"}
     assert {str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*") if p.is_file()} == created
     for path in created:

@@ -111,7 +111,7 @@ def files_of(key: str, title: str, topic: str) -> dict[str, str]:
     fields = {"key": key, "title": title, "topic": topic, "number": number}
     return {f"book/{key}.md": PAGE.format(**fields),
             f"solutions/{topic}.py": SOLUTIONS.format(**fields),
-            f"autograder/assignments/{key}.py": SPEC.format(**fields),
+            f"autograder/authoring/assignments/{key}.py": SPEC.format(**fields),
             f"tests/submissions/{key}.py": SUBMISSIONS.format(**fields),
             f"tests/test_{topic}.py": TESTS.format(**fields)}
 
