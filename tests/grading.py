@@ -67,31 +67,43 @@ def planted(assignment):
 REGIONS = (("### BEGIN SOLUTION", "### END SOLUTION"), ("### BEGIN HIDDEN TESTS", "### END HIDDEN TESTS"))
 
 
-def _split(notebook) -> tuple[list[str], list[str]]:
-    """(lines inside solution and hidden-test regions, lines outside them) of a notebook."""
-    secret, public = [], []
+def _regions(notebook) -> tuple[list[str], list[str], list[str]]:
+    """(lines inside solution regions, inside hidden-test regions, outside both) of a notebook."""
+    found, public = {begin: [] for begin, _ in REGIONS}, []
     for cell in notebook.cells:
         text = cell.source
         for begin, end in REGIONS:
             pattern = re.escape(begin) + r"(.*?)" + re.escape(end)
             for region in re.findall(pattern, text, flags=re.S):
-                secret += region.splitlines()
+                found[begin] += region.splitlines()
             text = re.sub(pattern, "", text, flags=re.S)
         public += text.splitlines()
-    return secret, public
+    return found[REGIONS[0][0]], found[REGIONS[1][0]], public
 
 
-def secret_lines(assignment, published_by=()) -> list[str]:
+def _split(notebook) -> tuple[list[str], list[str]]:
+    """(lines inside solution and hidden-test regions, lines outside them) of a notebook."""
+    solution, hidden, public = _regions(notebook)
+    return solution + hidden, public
+
+
+def secret_lines(assignment, published_by=(), pages: str = "") -> list[str]:
     """Lines of the assignment's solution regions and hidden tests that are not public.
 
     A line is public when it also stands outside those regions, in this notebook or in one of
     ``published_by`` (assignments whose given code deliberately hands out earlier answers),
-    or inside such a line (a call's signature inside its ``def`` line).
+    or inside such a line (a call's signature inside its ``def`` line). A hidden-test line is
+    public too when the book's own ``pages`` (their source text) hold it, or a line holding it:
+    a setup line such as
+    ``rng = np.random.default_rng(seed)`` that an author also wrote on a page tells nothing
+    about the hidden test. A solution line on a page stays a leak.
     """
-    secret, public = _split(nbformat.read(path_of(assignment), as_version=4))
+    solution, hidden, public = _regions(nbformat.read(path_of(assignment), as_version=4))
     for other in published_by:
-        public += _split(nbformat.read(path_of(other), as_version=4))[1]
+        public += _regions(nbformat.read(path_of(other), as_version=4))[2]
     public_text = "\n".join(line.strip() for line in public)
+    page_text = "\n".join(line.strip() for line in pages.splitlines())
     # Short lines ("return q", "else:") say nothing about the answer and occur everywhere.
-    return sorted({line.strip() for line in secret
-                   if len(line.strip()) >= 24 and line.strip() not in public_text})
+    return sorted({line.strip() for line in solution + hidden
+                   if len(line.strip()) >= 24 and line.strip() not in public_text
+                   and not (line in hidden and line.strip() in page_text)})

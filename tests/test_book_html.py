@@ -54,7 +54,8 @@ def test_no_solution_code_or_hidden_test_is_published(assignment):
         assert marker not in text, f"{marker!r} reached the built book"
     # A later chapter may hand out an earlier chapter's answers as given code (chapter 4
     # gives chapter 1's episode loop): what a notebook shows openly is public.
-    lines = secret_lines(assignment, published_by=ASSIGNMENTS)
+    pages = "\n".join(page.read_text(encoding="utf-8") for page in sorted((REPO / "book").glob("*.md")))
+    lines = secret_lines(assignment, published_by=ASSIGNMENTS, pages=pages)
     assert lines, "no secret lines found: the scan would prove nothing"
     leaked = [line for line in lines if line in text]
     assert not leaked, f"{assignment.name}: lines of the answer or hidden tests are in the book: {leaked[:5]}"
