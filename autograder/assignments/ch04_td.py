@@ -10,7 +10,11 @@ from autograder.spec import Assignment, Code, Exercise, Given, Markdown, Test, i
 from solutions import intro, mc_td, td_control as ref
 
 RANDOM_WALK_INIT = [0.0, 0.5, 0.5, 0.5, 0.5, 0.5, 0.0]
-MAX_BIAS_RUNS = 200
+# Runs of the visible maximization-bias tests: 5 standard errors of the mean over that many runs
+# (per-run spread of the left rate: about 0.20 for Q-learning's first 100 episodes, 0.08 for
+# Double Q-learning's episodes 101..300) leave the planted bugs outside: Q-learning recording
+# the last action (0.08), Double Q-learning updating both tables (0.19) or only Q_1 (0.50).
+MAX_BIAS_RUNS = {"q": 40, "double": 50}
 
 
 def _walk_episodes(seed, n):
@@ -102,7 +106,7 @@ def _mc_control_cases():
 
 @lru_cache(maxsize=1)
 def _max_bias_rates():
-    """Mean left rate and its tolerance (5 standard errors over MAX_BIAS_RUNS runs)."""
+    """Mean left rate and its tolerance (5 standard errors over MAX_BIAS_RUNS[name] runs)."""
     env = gym.make("rlcourse/MaxBias-v0")
     out = {}
     for name, learner, episodes, window in (("q", ref.q_learning, 100, slice(0, 100)),
@@ -110,7 +114,7 @@ def _max_bias_rates():
         rates = np.array([(learner(env, episodes, 0.1, 0.1, 1.0, np.random.default_rng(300 + s), seed=s)
                            .first_actions[window] == 0).mean() for s in range(400)])
         out[f"{name}_rate"] = float(rates.mean())
-        out[f"{name}_tolerance"] = float(5 * rates.std(ddof=1) / np.sqrt(MAX_BIAS_RUNS))
+        out[f"{name}_tolerance"] = float(5 * rates.std(ddof=1) / np.sqrt(MAX_BIAS_RUNS[name]))
     return out
 
 
@@ -489,6 +493,17 @@ ASSIGNMENT = Assignment("ch04_td", [
         With probability $\\epsilon$ pick one of the $k$ actions uniformly, otherwise a greedy one,
         breaking ties between greedy actions uniformly at random. When an `action_mask` is given,
         only the actions it marks exist.
+
+        The probabilities are those of chapter 2's `epsilon_greedy` (the random pick may be a
+        greedy action too: a greedy action is taken with probability $(1 - \\epsilon)/g + \\epsilon/k$
+        when $g$ actions tie), but the function differs, for two reasons. A bandit testbed runs
+        thousands of independent bandits at once, so chapter 2 chose arms for a whole batch of
+        runs in one array operation; a learner here acts in one environment, one state at a
+        time, so this one returns a single `int`. And environments may offer different actions
+        in different states: an **action mask** (here `info["action_mask"]`, an array with a
+        nonzero entry for each action that is allowed in the current state) says which exist.
+        A masked-out action is never picked, neither when exploring nor when greedy, however
+        high its value, and $k$ and $g$ count allowed actions only.
     """),
     Exercise(ref.epsilon_greedy_action),
     Test("epsilon_greedy_ties", 1, visible="""
@@ -535,11 +550,11 @@ ASSIGNMENT = Assignment("ch04_td", [
         rng = np.random.default_rng(25)
         picks = [epsilon_greedy_action(np.array($mask_q), 0.6, rng, np.array($mask, dtype=np.int8))
                  for _ in range(6000)]
-        check_share(picks, 0, $mask_p0, "how often action 0, not in the mask [0, 1, 0, 1, 1], is chosen")
-        check_share(picks, 2, $mask_p2, "how often action 2, not in the mask [0, 1, 0, 1, 1], is chosen")
-        check_share(picks, 1, $mask_p1, "how often action 1 is chosen, one of the three available (1, 3, 4), all tied")
-        check_share(picks, 3, $mask_p3, "how often action 3 is chosen, one of the three available (1, 3, 4), all tied")
-        check_share(picks, 4, $mask_p4, "how often action 4 is chosen, one of the three available (1, 3, 4), all tied")
+        check_share(picks, 0, $mask_p0, "how often action 0, outside the action mask, is chosen")
+        check_share(picks, 2, $mask_p2, "how often action 2, outside the action mask, is chosen")
+        check_share(picks, 1, $mask_p1, "how often action 1 is chosen, one of the tied actions the mask allows")
+        check_share(picks, 3, $mask_p3, "how often action 3 is chosen, one of the tied actions the mask allows")
+        check_share(picks, 4, $mask_p4, "how often action 4 is chosen, one of the tied actions the mask allows")
     """, expected=_epsilon_greedy_cases),
     Markdown("""
         ## 5. Sarsa, Q-learning and Double Q-learning targets
@@ -638,14 +653,14 @@ ASSIGNMENT = Assignment("ch04_td", [
         # first_actions[i] is A_0 of episode i: here always 0, the only action of the first state.
         run = q_learning(_TwoSteps(), 50, 0.5, 0.1, 1.0, np.random.default_rng(29))
         check_equal(run.first_actions, $two_steps_first_actions,
-                    "first_actions of 50 episodes whose first state offers only action 0 (then 0 or 1)")
+                    "first_actions of 50 episodes whose first state offers one action only (info['action_mask'])")
         # 20 more runs, episodes 1..100: the left rate near the reference's. The tolerance is 5
         # standard errors of a 20-run mean (runs, not single picks, are independent).
         rng = np.random.default_rng(30)
         picks = [q_learning(env, 100, 0.1, 0.1, 1.0, rng, seed=100 + run).first_actions for run in range(20)]
         check_share(picks, 0, $early_q_rate,
                     "Q-learning's fraction of left actions from A over episodes 1..100 of 20 runs", z=$early_q_z)
-    """), expected=lambda: {"runs": MAX_BIAS_RUNS, **_max_bias_rates(), **_hidden_max_bias(),
+    """), expected=lambda: {"runs": MAX_BIAS_RUNS["q"], **_max_bias_rates(), **_hidden_max_bias(),
                            **_two_steps_first_actions()}),
     Exercise(ref.double_q_learning),
     Test("double_q_one_table_per_step", 1, visible="""
@@ -691,7 +706,7 @@ ASSIGNMENT = Assignment("ch04_td", [
         check_share(run.first_actions, 1, $one_choice_p1,
                     "how often Double Q-learning with epsilon = 0.25 takes the better of two actions "
                     "in 2000 one-step episodes")
-    """), expected=lambda: {"runs": MAX_BIAS_RUNS, **_max_bias_rates(), **_hidden_max_bias(),
+    """), expected=lambda: {"runs": MAX_BIAS_RUNS["double"], **_max_bias_rates(), **_hidden_max_bias(),
                            **_epsilon_greedy_cases()}),
     Markdown("""
         ## 7. GLIE Monte Carlo control
