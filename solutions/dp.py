@@ -156,9 +156,11 @@ def policy_iteration(mdp, theta=1e-10, max_iterations=100, atol=1e-6):
 
     Starts from the uniform random policy (proper in the episodic gridworlds, so its
     evaluation converges even with gamma = 1). Iteration t evaluates pi_t with
-    ``policy_evaluation(mdp, pi_t, theta)``, computes q^{pi_t} and stops if every action
-    pi_t takes is already greedy (within ``atol``); otherwise pi_{t+1} = greedy_policy(q).
-    Stopping on "already greedy" rather than "unchanged" keeps ties from making it cycle.
+    ``policy_evaluation(mdp, pi_t, theta, v0=v)``, warm-started from the values v of the
+    previous policy (from 0 the first time; Sutton & Barto section 4.3), computes q^{pi_t} and
+    stops if every action pi_t takes is already greedy (within ``atol``); otherwise
+    pi_{t+1} = greedy_policy(q). Stopping on "already greedy" rather than "unchanged" keeps
+    ties from making it cycle.
 
     Args:
         mdp: the FiniteMDP.
@@ -171,9 +173,9 @@ def policy_iteration(mdp, theta=1e-10, max_iterations=100, atol=1e-6):
         of evaluations run and the evaluation sweeps they took in total.
     """
     pi = np.full((mdp.n_states, mdp.n_actions), 1.0 / mdp.n_actions)
-    n_sweeps = 0
+    v, n_sweeps = None, 0
     for iteration in range(1, max_iterations + 1):
-        v, sweeps = policy_evaluation(mdp, pi, theta)
+        v, sweeps = policy_evaluation(mdp, pi, theta, v0=v)
         n_sweeps += sweeps
         q = q_from_v(mdp, v)
         if np.all(greedy_actions(q, atol)[pi > 0]):

@@ -246,3 +246,22 @@ def test_sparse_path_does_not_allocate_s_by_a_by_s():
     # A sweep's temporaries are a gather of v and a few (S, A) arrays: about 1.3 MB each here.
     layout_bytes = n_states * n_actions * n_successors * 8
     assert peak < 4 * layout_bytes < dense_bytes / 100, f"peak {peak / 1e6:.1f} MB"
+
+
+def test_policy_iteration_warm_starts_each_evaluation():
+    # Sutton & Barto section 4.3: each evaluation starts from the previous policy's values. On
+    # slippery FrozenLake (gamma 0.99, theta 1e-8, the page's comparison) that saves sweeps
+    # over evaluating every policy from 0, and value iteration still needs fewer sweeps.
+    lake = from_toy_text(gym.make("FrozenLake-v1", is_slippery=True), gamma=0.99)
+    pi_final, v_final, n_iterations, n_sweeps = dp.policy_iteration(lake, theta=1e-8)
+    pi, v, warm, cold = np.full((lake.n_states, lake.n_actions), 0.25), None, 0, 0
+    for _ in range(n_iterations):
+        v, sweeps = dp.policy_evaluation(lake, pi, 1e-8, v0=v)
+        warm += sweeps
+        cold += dp.policy_evaluation(lake, pi, 1e-8)[1]
+        pi = dp.greedy_policy(dp.q_from_v(lake, v))
+    assert n_sweeps == warm < cold
+    # book/ch03_dp.md counts one sweep more per improvement and states both totals.
+    assert (warm + n_iterations, cold + n_iterations) == (779, 885)
+    assert dp.value_iteration(lake, theta=1e-8)[2] < n_sweeps
+    np.testing.assert_allclose(v_final, dp.value_iteration(lake, theta=1e-12)[0], rtol=0, atol=1e-5)

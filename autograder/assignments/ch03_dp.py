@@ -76,6 +76,26 @@ def _in_place_sweep():
             "v2_grid5": dp.policy_evaluation_in_place(grid5, dp.uniform_policy(grid5), max_sweeps=2)[0]}
 
 
+def _exact_cases():
+    """Runs that reach their limits: theta = 0 on deterministic FrozenLake (gamma 0.9), whose
+    values under its optimal policy are exact after 7 sweeps, so that every later sweep changes
+    nothing (only a cap can stop them); evaluation from given initial values v0 (for in-place
+    evaluation not 0 in the terminal states); value iteration with a small cap."""
+    lake, grid, grid5 = _frozen_lake(), _gridworld(), _gridworld5()
+    lake_policy = dp.value_iteration(lake, theta=1e-12)[1]
+    v0 = np.random.default_rng(33).normal(size=grid.n_states).round(2)  # terminal states too
+    pi = dp.uniform_policy(grid)
+    cases = {"lake_policy": lake_policy, "v0": v0,
+             "pe_exact": dp.policy_evaluation(lake, lake_policy, theta=0.0, max_sweeps=12),
+             "ip_exact": dp.policy_evaluation_in_place(lake, lake_policy, theta=0.0, max_sweeps=12),
+             "vi_exact": dp.value_iteration(lake, theta=0.0, max_sweeps=12)[::2],
+             "vi_capped": dp.value_iteration(grid5, theta=1e-8, max_sweeps=3)[::2],
+             "v0_live": np.where(grid.terminal, 0.0, v0),
+             "pe_v0": dp.policy_evaluation(grid, pi, theta=0.0, max_sweeps=2, v0=np.where(grid.terminal, 0.0, v0))[0],
+             "ip_v0": dp.policy_evaluation_in_place(grid, pi, max_sweeps=1, v0=v0)[0]}
+    return cases
+
+
 def _greedy_cases():
     rng = np.random.default_rng(32)
     q = rng.integers(-2, 3, size=(40, 4)).astype(float)  # small integers: many exact ties
@@ -87,7 +107,7 @@ def _greedy_cases():
     runner_up = np.argsort(distinct, axis=1)[:, -2]
     rows = np.arange(0, 30, 2)
     distinct[rows, runner_up[rows]] = distinct[rows, best[rows]] - 1e-5
-    return {"q": q, "mask_ties": dp.greedy_actions(q),
+    return {"q": q, "mask_ties": dp.greedy_actions(q), "mask_exact": dp.greedy_actions(q, atol=0.0),
             "q_distinct": distinct, "policy_distinct": dp.greedy_policy(distinct)}
 
 
@@ -143,7 +163,8 @@ ASSIGNMENT = Assignment("ch03_dp", [
         $\sum_{s'} P(s' \mid s, a)\, v(s')$, shape `(S, A)`. A policy is an array `pi` of shape
         `(S, A)` with `pi[s, a]` $= \pi(a \mid s)$. **A terminal state is worth 0**: ignore
         `v[s]` of a terminal successor, and give terminal states the value 0. Use numpy on
-        whole arrays: no Python loop over states, except in the in-place evaluation.
+        whole arrays: no Python loop over states, except in the in-place evaluation. Values `v`,
+        `q` and policies are numpy arrays (the tests never pass lists).
     """),
     Code("""
         import numpy as np
@@ -183,7 +204,7 @@ ASSIGNMENT = Assignment("ch03_dp", [
         check_close(bellman_expectation_backup(mdp, $pi, $v), $backup,
                     "bellman_expectation_backup on a random 5-state MDP, gamma=0.8")
         check_close(bellman_expectation_backup(mdp, $pi, np.array($integer_values)), $backup_int,
-                    "bellman_expectation_backup on a random 5-state MDP, integer values v = $integer_values"
+                    "bellman_expectation_backup on a random 5-state MDP, integer values v"
                     " (the result must be floats)")
     """, expected=_random_case),
     Test("backup_terminal", 1, visible="""
@@ -207,23 +228,33 @@ ASSIGNMENT = Assignment("ch03_dp", [
     """),
     Exercise(dp.policy_evaluation),
     Test("evaluation_sweeps", 2, visible="""
-        # Sutton & Barto Fig 4.1, left column, to the printed precision (one decimal: we allow 0.05;
-        # the exact v_2(1) = -1.75 is printed -1.7).
+        # Sutton & Barto Fig 4.1, left column, printed to one decimal. The exact v_2(1) = -1.75 is
+        # printed -1.7, exactly 0.05 away, so we allow 0.06: no rounding of a correct answer fails.
         grid = gym.make("rlcourse/GridWorld4x4-v0").unwrapped.mdp()
         pi = uniform_policy(grid)
         for k, row in ((1, [0.0, -1.0, -1.0, -1.0]), (2, [0.0, -1.7, -2.0, -2.0]),
                        (3, [0.0, -2.4, -2.9, -3.0]), (10, [0.0, -6.1, -8.4, -9.0])):
             v, n_sweeps = policy_evaluation(grid, pi, theta=0.0, max_sweeps=k)
             check_equal(n_sweeps, k, f"sweeps run by policy_evaluation(grid, pi, theta=0, max_sweeps={k})")
-            check_close(np.asarray(v)[:4], row, f"top row of v_{k} (Fig 4.1)", atol=0.05 + 1e-9, rtol=0)
+            check_close(np.asarray(v)[:4], row, f"top row of v_{k} (Fig 4.1)", atol=0.06, rtol=0)
     """, hidden="""
         runs = [policy_evaluation(grid, pi, theta=0.0, max_sweeps=k) for k in $sweeps]
         check_equal([n_sweeps for _, n_sweeps in runs], $sweeps,
-                    "sweeps run by policy_evaluation(grid, pi, theta=0, max_sweeps=k) for k in $sweeps")
+                    "sweeps run by policy_evaluation(grid, pi, theta=0, max_sweeps=k) for six caps k "
+                    "(theta = 0 never stops early)")
         check_close([v for v, _ in runs], $snapshots,
-                    "v_k of the random policy on the 4x4 gridworld, every state, for k in $sweeps "
+                    "v_k of the random policy on the 4x4 gridworld, every state, for the same six caps k "
                     "(each sweep computed from the previous sweep's values only)")
-    """, expected=_sweeps),
+        # From given initial values v0 (0 in the terminal states).
+        check_close(policy_evaluation(grid, pi, theta=0.0, max_sweeps=2, v0=np.array($v0_live))[0], $pe_v0,
+                    "v_2 of the random policy on the 4x4 gridworld from random initial values v0")
+        # theta = 0 where the values become exact after a few sweeps: no change is below 0, so
+        # only max_sweeps stops it.
+        lake = from_toy_text(gym.make("FrozenLake-v1", is_slippery=False), gamma=0.9)
+        v_lake, n_lake = policy_evaluation(lake, np.array($lake_policy), theta=0.0, max_sweeps=12)
+        check_equal(n_lake, $pe_exact[1], "sweeps of policy_evaluation(lake, optimal pi, theta=0, max_sweeps=12) "
+                    "on deterministic FrozenLake, whose values stop changing after a few sweeps")
+    """, expected=lambda: {**_sweeps(), **_exact_cases()}),
     Test("evaluation_converges", 2, visible="""
         # Fig 4.1 at k = infinity: 0, -14, -20, -22 on the top row and -18 at state 5; Fig 3.2
         # (5x5 gridworld, gamma = 0.9): 3.3, 8.8, 4.4, 5.3, 1.5 on the top row. One decimal printed.
@@ -269,7 +300,10 @@ ASSIGNMENT = Assignment("ch03_dp", [
         check_close(policy_evaluation_in_place(grid5, uniform_policy(grid5), max_sweeps=2)[0], $v2_grid5,
                     "every state of the 5x5 gridworld after two in-place sweeps from v = 0 "
                     "(states backed up in order 0, 1, ..., 24, each using the values already updated)")
-    """, expected=_in_place_sweep),
+        check_close(policy_evaluation_in_place(grid, uniform_policy(grid), max_sweeps=1, v0=np.array($v0))[0],
+                    $ip_v0, "the 4x4 gridworld after one in-place sweep from random initial values v0 "
+                    "(not 0 in the terminal states, which are worth 0)")
+    """, expected=lambda: {**_in_place_sweep(), **_exact_cases()}),
     Test("in_place_converges", 1, visible="""
         # In place reaches the same v_pi (Fig 4.1: 0, -14, -20, -22 on the top row) and, here, in
         # fewer sweeps than with two arrays: $n_in_place instead of $n_sweeps for theta = 1e-3.
@@ -285,7 +319,13 @@ ASSIGNMENT = Assignment("ch03_dp", [
         grid5 = gym.make("rlcourse/GridWorld5x5-v0").unwrapped.mdp()
         check_close(policy_evaluation_in_place(grid5, uniform_policy(grid5), theta=1e-10)[0], $v_random5,
                     "v_pi from in-place evaluation on the 5x5 gridworld, theta=1e-10", atol=1e-6)
-    """, expected=_converged),
+        # theta = 0 where the values become exact after a few sweeps: only max_sweeps stops it.
+        lake = from_toy_text(gym.make("FrozenLake-v1", is_slippery=False), gamma=0.9)
+        v_lake, n_lake = policy_evaluation_in_place(lake, np.array($lake_policy), theta=0.0, max_sweeps=12)
+        check_equal(n_lake, $ip_exact[1], "sweeps of policy_evaluation_in_place(lake, optimal pi, theta=0, "
+                    "max_sweeps=12) on deterministic FrozenLake, whose values stop changing after a few sweeps")
+        check_close(v_lake, $ip_exact[0], "in-place v_pi of the optimal policy of deterministic FrozenLake")
+    """, expected=lambda: {**_converged(), **_exact_cases()}),
     Markdown(r"""
         ## 4. Action values from state values
 
@@ -324,6 +364,8 @@ ASSIGNMENT = Assignment("ch03_dp", [
         check_equal(greedy_actions(q), expected.astype(int), "greedy_actions(q) (1e-9 is within atol=1e-6 of 0)")
     """, hidden="""
         check_equal(greedy_actions($q), $mask_ties.astype(int), "greedy_actions on 40 states with ties")
+        check_equal(greedy_actions($q, atol=0.0), $mask_exact.astype(int),
+                    "greedy_actions(q, atol=0) on 40 states: only exact ties count, and they do")
     """, expected=_greedy_cases),
     Exercise(dp.greedy_policy),
     Test("greedy_policy_one_hot", 2, visible="""
@@ -345,7 +387,9 @@ ASSIGNMENT = Assignment("ch03_dp", [
 
         Start from the uniform random policy; evaluate it (`policy_evaluation`), improve it
         greedily (`q_from_v`, `greedy_policy`), and repeat until improvement stops: when every
-        action the policy takes is already greedy. (Stopping only when the policy is unchanged
+        action the policy takes is already greedy. Start each evaluation from the values of the
+        previous policy (`v0=v`; from 0 the first time), as Sutton & Barto's algorithm does: the
+        improved policy's values are close to them, so its evaluation needs fewer sweeps. (Stopping only when the policy is unchanged
         can cycle forever between equally good policies: Sutton & Barto, Exercise 4.4.)
     """),
     Exercise(dp.policy_iteration),
@@ -380,5 +424,15 @@ ASSIGNMENT = Assignment("ch03_dp", [
     """, hidden="""
         grid5 = gym.make("rlcourse/GridWorld5x5-v0").unwrapped.mdp()
         check_equal(value_iteration(grid5, theta=1e-8)[2], $n_grid5, "sweeps of value_iteration(grid5, theta=1e-8)")
-    """, expected=_vi_sweeps),
+        # The cap: max_sweeps=3 stops after sweep 3, with v_3.
+        v3, _, n3 = value_iteration(grid5, theta=1e-8, max_sweeps=3)
+        check_equal(n3, $vi_capped[1], "sweeps of value_iteration(grid5, theta=1e-8, max_sweeps=3)")
+        check_close(v3, $vi_capped[0], "v_3 of value_iteration(grid5, max_sweeps=3)")
+        # theta = 0 where the values become exact after a few sweeps: only max_sweeps stops it.
+        lake = from_toy_text(gym.make("FrozenLake-v1", is_slippery=False), gamma=0.9)
+        v_lake, _, n_lake = value_iteration(lake, theta=0.0, max_sweeps=12)
+        check_equal(n_lake, $vi_exact[1], "sweeps of value_iteration(lake, theta=0, max_sweeps=12) on "
+                    "deterministic FrozenLake, whose values stop changing after a few sweeps")
+        check_close(v_lake, $vi_exact[0], "v* of deterministic FrozenLake after those sweeps")
+    """, expected=lambda: {**_vi_sweeps(), **_exact_cases()}),
 ])

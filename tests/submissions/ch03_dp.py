@@ -142,7 +142,8 @@ def greedy_actions(q, atol=1e-6):
     q = np.asarray(q, dtype=float)
     return q == q.max(axis=1, keepdims=True)
 '''}),
-    "argmax_over_states": ({"greedy_policy_one_hot", "policy_iteration_optimal", "value_iteration_optimal"}, {"greedy_policy": '''
+    "argmax_over_states": ({"greedy_policy_one_hot", "policy_iteration_optimal", "value_iteration_optimal",
+                            "value_iteration_stopping"}, {"greedy_policy": '''
 def greedy_policy(q, atol=1e-6):
     best = np.argmax(greedy_actions(q, atol), axis=0)
     return np.eye(np.shape(q)[1])[best]
@@ -281,9 +282,9 @@ def policy_evaluation(mdp, pi, theta=1e-8, max_sweeps=10_000, v0=None):
 def policy_iteration(mdp, theta=1e-10, max_iterations=100, atol=1e-6):
     # Sutton & Barto's pseudo-code: stop when the greedy policy is unchanged.
     pi = np.ones((mdp.n_states, mdp.n_actions)) / mdp.n_actions
-    total = 0
+    total, v = 0, None
     for iteration in range(1, max_iterations + 1):
-        v, sweeps = policy_evaluation(mdp, pi, theta)
+        v, sweeps = policy_evaluation(mdp, pi, theta, v0=v)
         total += sweeps
         new_pi = greedy_policy(q_from_v(mdp, v), atol)
         if np.array_equal(new_pi, pi):
