@@ -62,7 +62,7 @@ def test_a_malformed_key_is_refused_with_the_expected_form(tmp_path, key):
 
 def test_the_spec_template_passes_the_audit_once_filled(tmp_path):
     assert _scaffold(tmp_path, "ch09_intro", "Introduction again").returncode == 0
-    spec = (tmp_path / "autograder" / "assignments" / "ch09_intro.py").read_text()
+    spec = (tmp_path / "autograder" / "authoring" / "assignments" / "ch09_intro.py").read_text()
     (tmp_path / "empty").mkdir()
     code, report = _audit(spec, tmp_path / "empty")
     assert code == 1 and "no graded test cell" in report  # an unfilled chapter is reported

@@ -32,6 +32,10 @@ BUGS = {
         {"softmax_score_values", "reinforce_update_values", "reinforce_baseline_values", "reinforce_corridor_learns"},
         _edit(policy_gradient.softmax_score, "return features[np.arange(len(actions)), actions] - expected",
               "return expected - features[np.arange(len(actions)), actions]")),
+    "expectation_over_two_actions_only": (  # right for the corridor's two actions, wrong for four
+        {"softmax_score_values"},
+        _edit(policy_gradient.softmax_score, 'expected = np.einsum("na,nad->nd", probabilities, features)',
+              'expected = np.einsum("na,nad->nd", probabilities[:, :2], features[:, :2])')),
     "gaussian_log_prob_without_normaliser": (
         {"gaussian_log_prob_values"},
         _edit(policy_gradient.gaussian_log_prob, "- log_std - 0.5 * np.log(2 * np.pi)", "- log_std")),
@@ -71,6 +75,10 @@ def returns_to_go(rewards, episode_ends, gamma):
         {"reinforce_baseline_values", "reinforce_corridor_learns"},
         {"reinforce_baseline_update": _source(policy_gradient.reinforce_baseline_update)
          .replace("for t, state in enumerate(states):", "for t, state in enumerate(actions):")}),
+    "baseline_discount_one_step_late": (  # the corridor is undiscounted: only gamma < 1 shows it
+        {"reinforce_baseline_values"},
+        _edit(policy_gradient.reinforce_baseline_update, "discounts = gamma ** np.arange(len(actions))",
+              "discounts = gamma ** np.arange(1, len(actions) + 1)")),
     "corridor_theta_never_kept": (
         {"reinforce_corridor_learns"},
         _edit(policy_gradient.reinforce_corridor,
