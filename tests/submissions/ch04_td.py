@@ -3,22 +3,10 @@
 Each buggy or alternative function is the reference source with one edit (``_edit`` fails
 loudly if the reference changed so that the edit no longer applies), or written out in full.
 """
-import inspect
-import textwrap
-
 from solutions import mc_td, td_control
 
+from tests.submissions.editing import edit as _edit, source_of as _source
 
-def _source(function) -> str:
-    return textwrap.dedent(inspect.getsource(function))
-
-
-def _edit(function, old: str, new: str) -> dict:
-    """{function name: its reference source with ``old`` replaced by ``new`` (exactly once)}."""
-    source = _source(function)
-    if source.count(old) != 1:
-        raise ValueError(f"{function.__name__}: the planted edit {old!r} matches {source.count(old)} times")
-    return {function.__name__: source.replace(old, new)}
 
 
 _FRESH_RNG = "policy(state, rng)"
