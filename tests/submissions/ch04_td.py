@@ -8,7 +8,6 @@ from solutions import mc_td, td_control
 from tests.submissions.editing import edit as _edit, source_of as _source
 
 
-
 _FRESH_RNG = "policy(state, rng)"
 
 BUGS = {

@@ -8,7 +8,6 @@ from solutions import dqn, linear_fa, tile_coding
 from tests.submissions.editing import edit as _edit, source_of as _source
 
 
-
 BUGS = {
     # linear function approximation
     "aggregation_off_by_one_group": (

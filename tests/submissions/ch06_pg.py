@@ -8,7 +8,6 @@ from solutions import actor_critic, ddpg, policy_gradient
 from tests.submissions.editing import edit as _edit, source_of as _source
 
 
-
 BUGS = {
     # Scores
     "softmax_log_prob_unstable": (

@@ -8,7 +8,6 @@ from solutions import dyna, model_learning
 from tests.submissions.editing import edit as _edit, source_of as _source
 
 
-
 _PLUS_DIRECT = "    q_update(q, state, action, reward, next_state, terminated, alpha, gamma)\n    update_model("
 
 BUGS = {
