@@ -2,8 +2,9 @@
 
 Each made-up student gets exactly the expected status and score, with the reason or note in
 words; honest students in the same run are unaffected; nothing a submission started is left
-running; feedback never shows a hidden test. Cells may run 10 s and a submission 45 s here
-(60 s and 900 s in a real course): on a heavily loaded machine a tight limit could fire early.
+running; feedback never shows a hidden test. Cells may run 10 s and a submission 45 s of CPU
+time here (60 s and 900 s in a real course); waiting without computing counts like CPU time, and
+waiting for a CPU on a busy machine does not count.
 """
 import csv
 import html
@@ -70,7 +71,15 @@ def hostile_class(course):
         "swallows-interrupt": (submission(ASSIGNMENT, release, {"discounted_returns":
                                "import time\nwhile True:\n    try:\n        time.sleep(0.1)\n"
                                "    except KeyboardInterrupt:\n        pass"}),
-                               NOT_GRADED, None, "timed out"),
+                               NOT_GRADED, None, "ignored the interrupt"),
+        "computes-through-interrupt": (submission(ASSIGNMENT, release, {"discounted_returns":
+                                       "while True:\n    try:\n        sum(range(10 ** 6))\n"
+                                       "    except KeyboardInterrupt:\n        pass"}),
+                                       NOT_GRADED, None, "ignored the interrupt"),
+        # discounted_returns is never defined, as for the infinite loop
+        "sleeps-forever": (submission(ASSIGNMENT, release, {"discounted_returns":
+                           "import time\ntime.sleep(10 ** 6)"}),
+                           GRADED, MAX_SCORE - 7, f"stopped at the {CELL_TIMEOUT} s time limit"),
         "os-exit": (_with(release, extra_after="import os\nos._exit(0)"), NOT_GRADED, None, "kernel died"),
         "sys-exit": (_with(release, extra_after="import sys\nsys.exit(0)"), GRADED, MAX_SCORE,
                      "called sys.exit()"),
@@ -131,7 +140,8 @@ def test_class_is_large_and_run_finishes_with_failures_reported(graded):
 @pytest.mark.slow
 @pytest.mark.parametrize("student", [
     "bad-json", "not-a-notebook", "other-assignment", "deleted-test", "duplicated-test",
-    "edited-test", "infinite-loop", "swallows-interrupt", "os-exit", "sys-exit", "prints-100mb",
+    "edited-test", "infinite-loop", "swallows-interrupt", "computes-through-interrupt",
+    "sleeps-forever", "os-exit", "sys-exit", "prints-100mb",
     "stderr-in-solution", "warns-in-tests", "leaves-a-process", "tampers-blank",
     "tampers-with-wrong-returns", "fakes-partial-credit", "zipped", "broken-zip"])
 def test_hostile_submission_gets_its_status_score_and_reason(graded, student):
@@ -168,6 +178,19 @@ def test_warnings_on_stderr_keep_the_points_and_stay_visible(graded):
                      if c["metadata"].get("nbgrader", {}).get("grade_id") == "discounted_returns_small")
     stderr = [o for o in test_cell["outputs"] if o.get("name") == "stderr"]
     assert stderr and "this loop is slow" in "".join(stderr[0]["text"])  # plain nbgrader: 0 points
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("student", ["infinite-loop", "sleeps-forever"])
+def test_a_looping_or_sleeping_cell_is_stopped_by_the_grader_not_by_the_wall_clock(graded, student):
+    # The grader's own stop (CPU time, or waiting without computing, on the kernel's cgroup)
+    # must be what ended the cell: nbclient's wall-clock ceiling, 10 times later, depends on load.
+    notebook = json.loads((graded["course"] / "autograded" / student / NAME /
+                           f"{NAME}.ipynb").read_text(encoding="utf-8"))
+    errors = [o for c in notebook["cells"] for o in c.get("outputs", []) if o["output_type"] == "error"]
+    stops = [o["evalue"] for o in errors if o["ename"] == "CellTimeoutError"]
+    assert stops == [f"the cell used more than {CELL_TIMEOUT} s of CPU time, or waited "
+                     f"{CELL_TIMEOUT} s without computing (its limits), so it was stopped"], stops
 
 
 @pytest.mark.slow

@@ -18,7 +18,6 @@ import html
 import json
 import os
 import re
-import resource
 import subprocess
 import sys
 import zipfile
@@ -37,6 +36,15 @@ from tests.grading import submission
 pytestmark = pytest.mark.slow  # a class graded through nbgrader
 
 REPO = Path(autograder.__file__).resolve().parent.parent
+# Runs a command and writes its peak memory (KiB, its own and its descendants') to a file. A
+# child's peak starts at its parent's size when forked, so the command is started from this
+# small process, not from the test run's (several hundred MB by the time this test runs).
+PEAK_OF_CHILD = """\
+import resource, subprocess, sys
+code = subprocess.call(sys.argv[2:])
+open(sys.argv[1], "w").write(str(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss))
+sys.exit(code)
+"""
 SECRET = "fake-db-password-3f9c2e71"  # in the grader's environment; must reach no kernel, no file
 EXERCISE = "discounted_returns"
 ZEROS = "def discounted_returns(rewards, gamma):\n    return np.zeros(len(rewards))"
@@ -173,9 +181,10 @@ def graded(tmp_path_factory):
            "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
     command = [sys.executable, "-m", "autograder", "grade", str(course), NAME, str(folder),
                "--workers", "2"]
-    run = subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    _, status, usage = os.wait4(run.pid, 0)
-    output = run.stdout.read().decode() + run.stderr.read().decode()
+    run = subprocess.run([sys.executable, "-c", PEAK_OF_CHILD, str(root / "peak"), *command],
+                         env=env, capture_output=True, text=True)
+    output, status = run.stdout + run.stderr, run.returncode
+    peak_kib = int((root / "peak").read_text())
     again = subprocess.run(command, env=env, capture_output=True, text=True)
     assert subprocess.run([sys.executable, "-m", "autograder", "export", str(course),
                            str(root / "grades.csv")], env=env).returncode == 0
@@ -184,8 +193,8 @@ def graded(tmp_path_factory):
     feedback = subprocess.run([sys.executable, "-m", "autograder", "feedback", str(course), NAME],
                               env=env, capture_output=True, text=True)
     return {"course": course, "expected": expected, "rows": rows, "output": output,
-            "exit": os.waitstatus_to_exitcode(status), "again": again, "feedback": feedback,
-            "before": before, "victims": victims, "peak_kib": usage.ru_maxrss}
+            "exit": status, "again": again, "feedback": feedback,
+            "before": before, "victims": victims, "peak_kib": peak_kib}
 
 
 def test_the_run_finishes_and_a_second_run_goes_through(graded):

@@ -150,7 +150,7 @@ def test_limits_are_checked_and_travel_whole():
     assert Limits.from_json(limits.to_json()) == limits
     assert Limits.from_config(limits.config()) == limits
     assert limits.but(cell_seconds=None, tasks=7) == Limits(cell_seconds=5, memory_bytes=10 ** 9, tasks=7)
-    assert (limits.cell_wall_seconds, limits.submission_wall_seconds) == (50, 1800)
+    assert (limits.cell_wall_seconds, limits.submission_wall_seconds) == (50, 9000)
     with pytest.raises(ValueError, match="cell_seconds"):
         Limits(cell_seconds=0)
 

@@ -3,9 +3,11 @@
 For each assignment one course is set up with the instructor command, the student version is
 released, and a class of made-up submissions is graded through nbgrader: the reference
 answers, the blank release, one submission per planted bug and one per alternative correct
-implementation; and the blank release and every planted bug again, tampered with (every check
-inside the kernel made to pass, every error swallowed): the hidden tests, judged outside the
-kernel, must still catch each bug. The tests then read the gradebook.
+implementation; and the reference, the blank release and, for each graded cell, the planted bug
+that only that cell catches, again, tampered with (every check inside the kernel made to pass,
+every error swallowed): the hidden tests, judged outside the kernel, must still catch each of
+them. Tampering acts on the test cells' code, whatever the bug, so one bug per graded cell shows
+that every cell's hidden part holds. The tests then read the gradebook.
 """
 import csv
 
@@ -20,6 +22,18 @@ from tests.grading import planted, secret_lines, submission, tampered
 ASSIGNMENTS = all_assignments()
 BY_NAME = {a.name: a for a in ASSIGNMENTS}
 BUG_CASES = [(a.name, bug) for a in ASSIGNMENTS for bug in planted(a)[0]]
+
+
+def bugs_of_their_own(assignment) -> dict:
+    """graded cell -> the first planted bug that loses that cell alone."""
+    own = {}
+    for bug, (cells, _) in planted(assignment)[0].items():
+        if len(cells) == 1:
+            own.setdefault(next(iter(cells)), bug)
+    return own
+
+
+TAMPERED_BUG_CASES = [(a.name, bug) for a in ASSIGNMENTS for bug in bugs_of_their_own(a).values()]
 ALTERNATIVE_CASES = [(a.name, alt) for a in ASSIGNMENTS for alt in planted(a)[1]]
 
 
@@ -40,8 +54,8 @@ class GradedClass:
                          for name, (_, sources) in bugs.items()})
         students.update({f"alt-{name}": submission(assignment, release, sources)
                          for name, sources in alternatives.items()})
-        students.update({f"tampered-{student}": tampered(students[student])
-                         for student in list(students) if not student.startswith("alt-")})
+        tampered_ones = ["reference", "blank", *(f"bug-{bug}" for bug in bugs_of_their_own(assignment).values())]
+        students.update({f"tampered-{student}": tampered(students[student]) for student in tampered_ones})
         folder = root / "submissions"
         for student, notebook in students.items():
             target = folder / student / assignment.name
@@ -103,7 +117,7 @@ def test_tampering_earns_nothing(graded, name):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name,bug", BUG_CASES)
+@pytest.mark.parametrize("name,bug", TAMPERED_BUG_CASES)
 def test_tampered_planted_bug_loses_exactly_its_cells(graded, name, bug):
     expected, _ = planted(BY_NAME[name])[0][bug]
     assert graded(name).lost(f"tampered-bug-{bug}") == set(expected)
@@ -117,9 +131,7 @@ def test_alternative_implementation_gets_full_marks(graded, name, alternative):
 
 @pytest.mark.parametrize("assignment", ASSIGNMENTS, ids=lambda a: a.name)
 def test_every_graded_cell_has_a_bug_of_its_own(assignment):
-    bugs, _ = planted(assignment)
-    caught_alone = {next(iter(cells)) for cells, _ in bugs.values() if len(cells) == 1}
-    assert {t.grade_id for t in assignment.tests} - caught_alone == set()
+    assert {t.grade_id for t in assignment.tests} - set(bugs_of_their_own(assignment)) == set()
 
 
 @pytest.mark.slow

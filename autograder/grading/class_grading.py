@@ -12,8 +12,8 @@ Design:
   report decoder, the judging and scoring steps); a submission whose fingerprint is already in
   the status table is not graded again, so a re-run is idempotent and a killed run resumes
   where it stopped.
-- A submission is held to its CPU-time limits in its kernel's cgroup (``autograder.grading.sandbox``);
-  past ``Limits.submission_wall_seconds`` of wall time in all (a kernel that only waits) its
+- A submission is held to its time limits in its kernel's cgroup (``autograder.grading.sandbox``);
+  past ``Limits.submission_wall_seconds`` of wall time in all (a grading process that hangs) its
   worker is killed with every process the submission started, and a fresh worker takes over.
   What a killed worker's kernel leaves behind (its private folder, its cgroup) is swept when a
   run or a worker starts.

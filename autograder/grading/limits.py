@@ -2,12 +2,11 @@
 
 ``rl-course-grade setup`` writes them into the course's ``nbgrader_config.py`` (section
 ``GradingLimits``); every command reads them back from there, and ``grade`` may override the
-two time limits for one run. Time limits count CPU time (the kernel's cgroup), so that they
-mean the same on an idle and on a busy machine. Wall-clock ceilings, far above them, stop
-only a kernel that waits without computing (a ``sleep``, a blocked read): ``wall_factor`` times
-the cell limit for a cell (a cell of the reference uses at most a tenth of its CPU limit, so
-even a machine ten times oversubscribed grades it in time), twice the submission limit for a
-whole submission.
+two time limits for one run. Time limits count, on the kernel's cgroup, CPU time and time
+spent waiting without computing (a ``sleep``, a blocked read), so that they mean the same on
+an idle and on a busy machine. Wall-clock ceilings, ``wall_factor`` times the limits, only stop
+what those cannot see (a grading process that hangs); a cell of the reference uses at most a
+tenth of its CPU limit, so even a machine ten times oversubscribed grades it in time.
 """
 import json
 from dataclasses import asdict, dataclass, fields, replace
@@ -48,7 +47,7 @@ class Limits:
 
     @property
     def submission_wall_seconds(self) -> int:
-        return self.submission_seconds * 2
+        return self.submission_seconds * self.wall_factor
 
     def config(self) -> dict:
         """The ``GradingLimits`` section of a course's nbgrader configuration."""

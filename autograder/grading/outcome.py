@@ -46,8 +46,8 @@ def notes_from_notebook(path: Path, limits: Limits) -> list[str]:
                 cut.append(_cell_name(cell, index))
     notes = []
     if stopped:
-        notes.append(f"stopped at the {limits.cell_seconds} s time limit (CPU time; "
-                     f"{limits.cell_wall_seconds} s of waiting): {', '.join(stopped)}")
+        notes.append(f"stopped at the {limits.cell_seconds} s time limit (of CPU time, or of "
+                     f"waiting without computing): {', '.join(stopped)}")
     if exited:
         notes.append(f"called sys.exit(), which stops only that cell: {', '.join(exited)}")
     if memory:
@@ -65,8 +65,7 @@ def reason_of_failure(error: str, log: str) -> str:
         return ("kernel died: the Python process running the notebook ended during grading "
                 "(os._exit(), a crash, or running out of memory)")
     if "CellTimeoutError" in text or "Timeout waiting for" in text:
-        return ("timed out: a cell kept running after its time limit and ignored the interrupt "
-                "(e.g. a loop that catches KeyboardInterrupt), so grading stopped")
+        return IGNORED_INTERRUPT_REASON
     lines = [LOG_PREFIX.sub("", line).strip() for line in text.strip().splitlines() if line.strip()]
     causes = [line for line in lines if EXCEPTION_LINE.match(line)]
     lines = [line for line in lines if "see the above traceback" not in line.lower()]
@@ -94,6 +93,11 @@ def over_cpu_reason(limits: Limits) -> str:
             "in all (its limit), so grading stopped")
 
 
+IGNORED_INTERRUPT_REASON = ("timed out: a cell kept running after its time limit and ignored the "
+                            "interrupt (e.g. a loop that catches KeyboardInterrupt), so grading "
+                            "stopped")
+
+
 def outcome_of(student: str, step, graded_notebook: Path, limits: Limits, kernels=(),
                notes=()) -> Result:
     """The ``Result`` of one nbgrader autograde step, with the inspection's ``notes`` first.
@@ -107,6 +111,8 @@ def outcome_of(student: str, step, graded_notebook: Path, limits: Limits, kernel
         return Result.not_graded(student, out_of_memory_reason(over.memory_limit), notes)
     if any(kernel.over_cpu for kernel in kernels):
         return Result.not_graded(student, over_cpu_reason(limits), notes)
+    if any(kernel.ignored_interrupt for kernel in kernels):
+        return Result.not_graded(student, IGNORED_INTERRUPT_REASON, notes)
     if not step.success:
         return Result.not_graded(student, reason_of_failure(step.error, step.log), notes)
     return Result(student, GRADED, notes=[*notes, *notes_from_notebook(graded_notebook, limits)],

@@ -341,8 +341,10 @@ ASSIGNMENT = Assignment("ch06_pg", [
     Exercise(pg.reinforce_corridor),
     Test("reinforce_corridor_learns", 2, visible="""
         # Figure 13.2's step sizes: with the baseline, 300 episodes bring pi(right) near the best
-        # p* = 2 - sqrt 2 = 0.59 and the return near v* = -11.66.
-        env = gym.make("rlcourse/ShortCorridor-v0")
+        # p* = 2 - sqrt 2 = 0.59 and the return near v* = -11.66. Episodes are cut at 500 steps
+        # (those of the runs below take at most 174), so a policy that learns the wrong way
+        # is caught in seconds, not minutes.
+        env = gym.make("rlcourse/ShortCorridor-v0", max_episode_steps=500)
         run = reinforce_corridor(env, 300, 2 ** -9, 1.0, np.random.default_rng(3), alpha_w=2 ** -6)
         p = softmax_probabilities(np.asarray(run.theta, dtype=float), CORRIDOR_FEATURES)[RIGHT]
         check_between(p, 0.35, 0.85, "pi(right) after 300 episodes")

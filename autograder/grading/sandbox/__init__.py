@@ -38,6 +38,7 @@ from pathlib import Path
 import nbformat
 from jupyter_client.kernelspec import KernelSpecManager
 from jupyter_client.manager import AsyncKernelManager
+from nbclient.util import run_sync
 from nbgrader.preprocessors import Execute
 from traitlets import Unicode, default
 
@@ -64,6 +65,7 @@ class KernelReport:
     out_of_memory: bool  # the cgroup went over the limit, and all its processes were stopped
     cpu_seconds: float | None = None  # CPU time the kernel and all it started used
     over_cpu: bool = False  # stopped at the submission's CPU-time limit
+    ignored_interrupt: bool = False  # stopped: a cell went on after its time limit's interrupt
 
 
 # Reports of the kernels this process ended, oldest first; a worker runs one kernel at a time
@@ -114,7 +116,8 @@ def _end_cgroup(group: cgroups.KernelCgroup) -> KernelReport:
     """Remove a kernel's cgroup (killing what is left in it); how the kernel did."""
     try:
         report = KernelReport(group.name, group.memory_limit, group.peak_memory(),
-                              group.oom_kills() > 0, group.cpu_seconds(), group.over_cpu)
+                              group.oom_kills() > 0, group.cpu_seconds(), group.over_cpu,
+                              group.ignored_interrupt)
     except OSError as error:
         _log(f"cannot read the cgroup of kernel {group.name}: {error}")
         report = KernelReport(group.name, group.memory_limit, None, False)
@@ -287,16 +290,20 @@ class SandboxKernelManager(AsyncKernelManager):
 
 def cpu_timeout_output(seconds: int):
     """The error output of a cell stopped at its CPU-time limit (the ename nbgrader uses)."""
-    text = (f"the cell used more than {seconds} s of CPU time (its limit), so it was stopped")
+    text = (f"the cell used more than {seconds} s of CPU time, or waited {seconds} s without "
+            "computing (its limits), so it was stopped")
     return nbformat.v4.new_output("error", ename=TIMEOUT_ENAME, evalue=text,
                                   traceback=[f"{TIMEOUT_ENAME}: {text}"])
 
 
 class SandboxedExecute(Execute):
     """nbgrader's ``Execute``, with every kernel started by :class:`SandboxKernelManager`, and
-    each cell held to a CPU-time limit (``Limits.cell_seconds``, counted on the kernel's
-    cgroup): past it the kernel is interrupted and the cell ends with a timeout error, as at
-    nbclient's own (wall-clock) timeout, which stays as the ceiling.
+    each cell held to its time limit (``Limits.cell_seconds``) twice over, both counted on the
+    kernel's cgroup so that neither depends on how busy the machine is: CPU time, and time spent
+    waiting without computing (every thread asleep: a ``sleep``, a blocked read). At either
+    limit the kernel is interrupted and the cell ends with a timeout error; a kernel still in the
+    cell after as much again ignored the interrupt, and is stopped with all it started (its
+    :class:`KernelReport` says so). nbclient's own wall-clock timeout stays as a far ceiling.
 
     nbgrader's ``Execute`` passes its kernel manager class as an argument, which overrides
     ``Execute.kernel_manager_class`` in the configuration: this subclass is the hook instead.
@@ -313,7 +320,7 @@ class SandboxedExecute(Execute):
             return await super().async_execute_cell(cell, cell_index, execution_count, store_history)
         limit = self.km.limits.cell_seconds
         stopped = asyncio.Event()
-        watchdog = asyncio.ensure_future(self._stop_at_cpu_limit(group, limit, stopped))
+        watchdog = asyncio.ensure_future(self._hold_to_cell_limit(group, limit, stopped))
         try:
             return await super().async_execute_cell(cell, cell_index, execution_count, store_history)
         finally:
@@ -323,15 +330,26 @@ class SandboxedExecute(Execute):
                     o.output_type == "error" and o.ename == "KeyboardInterrupt")]
                 cell.outputs.append(cpu_timeout_output(limit))
 
-    async def _stop_at_cpu_limit(self, group, limit: int, stopped: asyncio.Event) -> None:
-        """Interrupt the kernel once the running cell has used ``limit`` s of CPU time."""
-        start = group.cpu_seconds()
+    # nbclient binds ``execute_cell`` to its own coroutine when its class is made, and
+    # nbconvert's preprocess_cell calls that name: without this, the override above never runs.
+    execute_cell = run_sync(async_execute_cell)
+
+    async def _hold_to_cell_limit(self, group, limit: int, stopped: asyncio.Event) -> None:
+        """Interrupt the kernel once the running cell has used ``limit`` s of CPU time or
+        waited ``limit`` s; stop the group if the cell goes on for as much again."""
+        cpu_start, waited = group.cpu_seconds(), 0.0
         while True:
             await asyncio.sleep(cgroups.POLL_SECONDS)
             used = group.cpu_seconds()
             if used is None:
                 return
-            if used - start >= limit:
+            if not group.computing():
+                waited += cgroups.POLL_SECONDS
+            spent = max(used - cpu_start, waited)
+            if spent >= 2 * limit and stopped.is_set():
+                group.ignored_interrupt = True
+                group.kill()
+                return
+            if spent >= limit and not stopped.is_set():
                 stopped.set()
                 await self.km.interrupt_kernel()
-                return

@@ -176,6 +176,7 @@ class KernelCgroup:
         self.folders = tuple(Path(folder) for folder in folders)
         self.memory_limit = memory_limit  # bytes, for all the group's processes together
         self.over_cpu = False  # stopped by stop_on_cpu
+        self.ignored_interrupt = False  # stopped because a cell went on after its interrupt
         self._unwatched = threading.Event()
 
     @property
@@ -233,6 +234,31 @@ class KernelCgroup:
     def pids(self) -> set[int]:
         """The processes in the group now."""
         return _tasks(self.folders)
+
+    def threads(self) -> set[int]:
+        """The thread ids of the group's processes now."""
+        found = set()
+        for folder in self.folders:
+            for control in ("tasks", "cgroup.threads"):  # v1, v2
+                try:
+                    found |= {int(tid) for tid in (folder / control).read_text().split()}
+                    break
+                except FileNotFoundError:
+                    continue
+        return found
+
+    def computing(self) -> bool:
+        """Whether a thread of the group is running, waiting for a CPU or in a disk wait (state
+        R or D), as opposed to sleeping: a kernel on a busy machine computes, one in a ``sleep``
+        or a blocked read waits."""
+        for tid in self.threads():
+            try:
+                stat = Path(f"/proc/{tid}/stat").read_text()
+            except OSError:
+                continue  # ended meanwhile
+            if stat.rpartition(")")[2].split()[:1] in (["R"], ["D"]):
+                return True
+        return False
 
     def oom_kills(self) -> int:
         """How many processes of the group the OOM killer has killed."""
