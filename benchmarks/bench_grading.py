@@ -1,11 +1,11 @@
 """Grading speed on a synthetic class of the bandits assignment (ch02_bandits).
 
-    python benchmarks/bench_grading.py [--students 200]
+    python benchmarks/bench_grading.py [--students 200] [--workers 1,2]
 
 The class mixes reference answers, every planted bug of ``tests/submissions/ch02_bandits.py``,
-blank releases and broken files (invalid JSON, graded cells deleted). It is graded three times,
-each in a fresh course directory: by plain serial ``nbgrader autograde`` (the baseline), then by
-``rl-course-grade grade`` with 1 and with 2 workers. It prints wall times, seconds per
+blank releases and broken files (invalid JSON, graded cells deleted). It is graded in a fresh
+course directory each time: by plain serial ``nbgrader autograde`` (the baseline), then by
+``rl-course-grade grade`` with each of ``--workers`` (1 and 2). It prints wall times, seconds per
 submission, the speed-up over the baseline, and whether every cell grade is identical; also the
 CPU seconds per submission of each run (all its processes, kernels included) and the load
 average around it, since other work on the machine slows wall times down.
@@ -100,6 +100,8 @@ def timed(command, cwd=None) -> Run:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--students", type=int, default=200)
+    parser.add_argument("--workers", type=lambda text: [int(n) for n in text.split(",")],
+                        default=[1, 2], help="worker counts to run, e.g. 2 or 1,2 (default 1,2)")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as scratch:
         scratch = Path(scratch)
@@ -114,7 +116,7 @@ def main() -> int:
         collect(folder, first, NAME, f"{NAME}.ipynb")
         results = {"nbgrader autograde (serial)": (timed(
             [sys.executable, "-m", "nbgrader", "autograde", NAME, "--create"], cwd=first), first)}
-        for workers in (1, 2):
+        for workers in args.workers:
             root = new_course(scratch / f"workers-{workers}")
             run = timed([sys.executable, "-m", "autograder", "grade", str(root), NAME,
                              str(folder), "--workers", str(workers)])

@@ -72,9 +72,11 @@ def hostile_class(course):
                                "import time\nwhile True:\n    try:\n        time.sleep(0.1)\n"
                                "    except KeyboardInterrupt:\n        pass"}),
                                NOT_GRADED, None, "ignored the interrupt"),
+        # The loop inside the try is where Python sees the interrupt (after a C call such as
+        # sum() it would see it at the while, outside the try, and stop)
         "computes-through-interrupt": (submission(ASSIGNMENT, release, {"discounted_returns":
-                                       "while True:\n    try:\n        sum(range(10 ** 6))\n"
-                                       "    except KeyboardInterrupt:\n        pass"}),
+                                       "while True:\n    try:\n        for _ in range(10 ** 7):\n"
+                                       "            pass\n    except KeyboardInterrupt:\n        pass"}),
                                        NOT_GRADED, None, "ignored the interrupt"),
         # discounted_returns is never defined, as for the infinite loop
         "sleeps-forever": (submission(ASSIGNMENT, release, {"discounted_returns":
