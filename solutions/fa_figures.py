@@ -44,6 +44,33 @@ def walk_figure(seed=2024, n_runs=5, mc_episodes=100_000, mc_alpha=2e-5, td_epis
     return WalkFigure(v, mu, w_mc, w_td, mc_runs, td_runs, fa.value_error(w_mc, x, v, mu), fa.value_error(w_td, x, v, mu))
 
 
+@dataclass
+class NStepFigure:
+    """Figure 9.2 (right): ``errors[i, j]``, the RMS error of n = ns[i], alpha = alphas[j]
+    averaged over the first episodes and the runs, shape (len(ns), len(alphas)); ``sem`` its
+    standard error over the runs, same shape; the number of runs and episodes."""
+
+    errors: np.ndarray
+    sem: np.ndarray
+    ns: np.ndarray
+    alphas: np.ndarray
+    n_runs: int
+    n_episodes: int
+
+
+NSTEP_NS = tuple(2 ** k for k in range(10))  # 1, 2, 4, ..., 512 as in the book
+NSTEP_ALPHAS = tuple(np.round(np.linspace(0.0, 1.0, 21), 2))  # 0, 0.05, ..., 1
+
+
+def nstep_figure(seed=2024, n_runs=100, n_episodes=10, ns=NSTEP_NS, alphas=NSTEP_ALPHAS):
+    """n-step semi-gradient TD with 20 groups of 50 states, as in the book: the RMS error over
+    the 1000 states at the end of each of the first 10 episodes, averaged over them and over 100
+    runs, for every n and alpha (every pair on the same trajectories: common random numbers)."""
+    runs = fa.nstep_td_study(ns, alphas, n_runs, n_episodes, np.random.default_rng(seed))
+    return NStepFigure(runs.mean(axis=-1), runs.std(axis=-1, ddof=1) / np.sqrt(n_runs), np.array(ns),
+                       np.array(alphas), n_runs, n_episodes)
+
+
 def mountain_car_figure(seed=2024, n_runs=2, n_episodes=500, alphas=(0.1 / 8, 0.2 / 8, 0.5 / 8)):
     """Figure 10.2: steps per episode of semi-gradient Sarsa (8 tilings, epsilon 0) for each
     alpha, shape (len(alphas), n_runs, n_episodes); and Figure 10.1's cost-to-go after the last

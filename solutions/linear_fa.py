@@ -310,3 +310,108 @@ def baird_dp_arrays(gamma=0.99):
     from rlcourse.envs import baird
     p = np.einsum("sa,sat->st", baird.target_policy(), baird.transition_matrix())
     return baird.features(), p, np.zeros(7)
+
+
+def random_walk_trajectories(n_runs, n_episodes, rng, n_states=1000, max_jump=100):
+    """Simulate ``n_runs`` x ``n_episodes`` episodes of the 1000-state walk's random policy at once.
+
+    The random policy does not look at w, so these trajectories serve every learner and step size
+    (common random numbers): ``nstep_td_aggregation_errors`` replays them.
+
+    Returns:
+        (states, lengths, outcomes): states, int array of shape (n_runs, n_episodes, L), the
+        non-terminal states S_0 .. S_{T-1} of each episode (S_0 = n_states // 2), padded with 0
+        after T; lengths, int array (n_runs, n_episodes), T of each episode (L = its maximum);
+        outcomes, float array (n_runs, n_episodes), the final reward R_T, -1 or +1 (every other
+        reward is 0).
+    """
+    if n_runs < 1 or n_episodes < 1:
+        raise ValueError(f"n_runs and n_episodes must be >= 1, got {n_runs} and {n_episodes}")
+    total = n_runs * n_episodes
+    state = np.full(total, n_states // 2)
+    lengths, outcomes = np.zeros(total, dtype=np.int64), np.zeros(total)
+    columns, alive = [], np.arange(total)
+    while len(alive):
+        column = np.zeros(total, dtype=np.int64)
+        column[alive] = state[alive]
+        columns.append(column)
+        lengths[alive] += 1
+        jumps = rng.integers(1, max_jump + 1, size=len(alive)) * np.where(rng.random(len(alive)) < 0.5, -1, 1)
+        state[alive] += jumps
+        left, right = state[alive] < 1, state[alive] > n_states
+        outcomes[alive[left]], outcomes[alive[right]] = -1.0, 1.0
+        alive = alive[~(left | right)]
+    states = np.stack(columns, axis=1).reshape(n_runs, n_episodes, -1)
+    return states, lengths.reshape(n_runs, n_episodes), outcomes.reshape(n_runs, n_episodes)
+
+
+def nstep_td_aggregation_errors(trajectories, ns, alphas, v_pi, n_groups=20):
+    """n-step semi-gradient TD with state aggregation on given random-walk trajectories, every n
+    and every alpha at once (Sutton & Barto Figure 9.2 right), w starting at 0, gamma = 1.
+
+    Each run's episodes follow each other with w carried over. Intermediate rewards are 0, so
+    G_{tau:tau+n} is the final reward if tau + n >= T and w[group(S_{tau+n})] otherwise; the
+    updates of one episode done in the order tau = 0 .. T-1, each with the current w, are exactly
+    the book's algorithm (the update of tau happens at time tau + n - 1, after all earlier ones,
+    and the rest after termination). The lanes (n, alpha, run) are updated together, one tau at a
+    time; a lane whose episode is over takes steps of size 0.
+
+    Args:
+        trajectories: (states, lengths, outcomes) from ``random_walk_trajectories``, with
+            states of shape (R, E, L).
+        ns: ints >= 1, shape (N,).
+        alphas: step sizes, shape (A,).
+        v_pi: true values of states 1..n_states, shape (n_states,), n_states divisible by n_groups.
+        n_groups: number of groups of equal size.
+
+    Returns:
+        float array of shape (N, A, R, E): the RMS error over the states (uniform weight) of w
+        at the end of each episode.
+    """
+    states, lengths, outcomes = trajectories
+    ns, alphas = np.asarray(ns, dtype=np.int64), np.asarray(alphas, dtype=float)
+    v_pi = np.asarray(v_pi, dtype=float)
+    if ns.ndim != 1 or alphas.ndim != 1 or len(ns) == 0 or len(alphas) == 0 or ns.min() < 1:
+        raise ValueError(f"ns (ints >= 1) and alphas must be non-empty 1-d, got {ns!r} and {alphas!r}")
+    if len(v_pi) % n_groups:
+        raise ValueError(f"{len(v_pi)} states do not split into {n_groups} equal groups")
+    n_runs, n_episodes, _ = states.shape
+    size = len(v_pi) // n_groups
+    # per-group means of v and v^2: mean_s (v(s) - w_g)^2 = mean_g (m2_g - 2 w_g m1_g + w_g^2)
+    m1 = v_pi.reshape(n_groups, size).mean(axis=1)
+    m2 = (v_pi ** 2).reshape(n_groups, size).mean(axis=1)
+    shape = (len(ns), len(alphas), n_runs)
+    w = np.zeros(shape + (n_groups,))
+    flat = w.reshape(-1)  # a view: the updates below write into w
+    base = (np.arange(np.prod(shape)) * n_groups).reshape(shape)
+    runs = np.arange(n_runs)
+    errors = np.zeros(shape + (n_episodes,))
+    for e in range(n_episodes):
+        length, final = lengths[:, e], outcomes[:, e]
+        groups = np.maximum(states[:, e, :length.max()] - 1, 0) // size  # (R, L_e), padding -> group 0
+        for tau in range(length.max()):
+            current = base + groups[:, tau]
+            ahead = tau + ns[:, None]  # (N, R)
+            inside = ahead < length
+            boot = base + groups[runs, np.minimum(ahead, groups.shape[1] - 1)][:, None, :]
+            target = np.where(inside[:, None, :], flat[boot], final)
+            value = flat[current]
+            flat[current] = value + alphas[:, None] * (tau < length) * (target - value)
+        errors[..., e] = np.sqrt(np.maximum(np.mean(m2 - 2 * w * m1 + w ** 2, axis=-1), 0.0))
+    return errors
+
+
+def nstep_td_study(ns, alphas, n_runs, n_episodes, rng, n_groups=20):
+    """Sutton & Barto Figure 9.2 (right): the RMS error of n-step semi-gradient TD (state
+    aggregation, w from 0) over the 1000 states at the end of each of the first ``n_episodes``
+    episodes, averaged over the episodes; every (n, alpha) sees the same ``n_runs`` x
+    ``n_episodes`` trajectories, drawn from ``rng``.
+
+    Returns:
+        float array of shape (len(ns), len(alphas), n_runs): each run's average over episodes
+        (the figure's curve is its mean over runs).
+    """
+    from rlcourse.envs.random_walk_1000 import RandomWalk1000Env
+    v_pi = RandomWalk1000Env().true_values()
+    trajectories = random_walk_trajectories(n_runs, n_episodes, rng)
+    return nstep_td_aggregation_errors(trajectories, ns, alphas, v_pi, n_groups).mean(axis=-1)
