@@ -353,8 +353,9 @@ def nstep_td_aggregation_errors(trajectories, ns, alphas, v_pi, n_groups=20):
     G_{tau:tau+n} is the final reward if tau + n >= T and w[group(S_{tau+n})] otherwise; the
     updates of one episode done in the order tau = 0 .. T-1, each with the current w, are exactly
     the book's algorithm (the update of tau happens at time tau + n - 1, after all earlier ones,
-    and the rest after termination). The lanes (n, alpha, run) are updated together, one tau at a
-    time; a lane whose episode is over takes steps of size 0.
+    and the rest after termination). The lanes (run, n, alpha) are updated together, one tau at a
+    time; within an episode the runs are sorted by decreasing length, so the runs still going at
+    tau are a prefix and only their lanes are touched.
 
     Args:
         trajectories: (states, lengths, outcomes) from ``random_walk_trajectories``, with
@@ -380,25 +381,29 @@ def nstep_td_aggregation_errors(trajectories, ns, alphas, v_pi, n_groups=20):
     # per-group means of v and v^2: mean_s (v(s) - w_g)^2 = mean_g (m2_g - 2 w_g m1_g + w_g^2)
     m1 = v_pi.reshape(n_groups, size).mean(axis=1)
     m2 = (v_pi ** 2).reshape(n_groups, size).mean(axis=1)
-    shape = (len(ns), len(alphas), n_runs)
-    w = np.zeros(shape + (n_groups,))
-    flat = w.reshape(-1)  # a view: the updates below write into w
-    base = (np.arange(np.prod(shape)) * n_groups).reshape(shape)
-    runs = np.arange(n_runs)
-    errors = np.zeros(shape + (n_episodes,))
+    w = np.zeros((n_runs, len(ns), len(alphas), n_groups))  # lanes (run, n, alpha)
+    base = (np.arange(n_runs * len(ns) * len(alphas)) * n_groups).reshape(n_runs, len(ns), len(alphas))
+    errors = np.zeros((n_runs, len(ns), len(alphas), n_episodes))
     for e in range(n_episodes):
-        length, final = lengths[:, e], outcomes[:, e]
-        groups = np.maximum(states[:, e, :length.max()] - 1, 0) // size  # (R, L_e), padding -> group 0
-        for tau in range(length.max()):
-            current = base + groups[:, tau]
-            ahead = tau + ns[:, None]  # (N, R)
-            inside = ahead < length
-            boot = base + groups[runs, np.minimum(ahead, groups.shape[1] - 1)][:, None, :]
-            target = np.where(inside[:, None, :], flat[boot], final)
+        order = np.argsort(-lengths[:, e], kind="stable")
+        length, final = lengths[order, e], outcomes[order, e]
+        groups = np.maximum(states[order, e, :length[0]] - 1, 0) // size  # (R, L_e), padding -> group 0
+        flat = np.ascontiguousarray(w[order]).reshape(-1)
+        running = n_runs
+        for tau in range(length[0]):
+            while length[running - 1] <= tau:
+                running -= 1
+            lanes = base[:running]  # the runs still in their episode: a prefix of flat
+            current = lanes + groups[:running, tau, None, None]
+            ahead = tau + ns  # (N,)
+            inside = ahead < length[:running, None]  # (running, N)
+            boot = lanes + groups[np.arange(running)[:, None], np.minimum(ahead, length[0] - 1)][:, :, None]
+            target = np.where(inside[:, :, None], flat[boot], final[:running, None, None])
             value = flat[current]
-            flat[current] = value + alphas[:, None] * (tau < length) * (target - value)
+            flat[current] = value + alphas * (target - value)
+        w[order] = flat.reshape(w.shape)
         errors[..., e] = np.sqrt(np.maximum(np.mean(m2 - 2 * w * m1 + w ** 2, axis=-1), 0.0))
-    return errors
+    return np.moveaxis(errors, 0, 2)
 
 
 def nstep_td_study(ns, alphas, n_runs, n_episodes, rng, n_groups=20):
