@@ -9,6 +9,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import time
 import uuid
 from pathlib import Path
 
@@ -178,6 +179,27 @@ def test_a_child_that_joins_and_goes_over_the_limit_is_killed_and_counted(group)
     assert group.oom_kills() == 1
     assert group.peak_memory() <= LIMIT
     assert group.pids() == set()
+
+
+def test_a_group_computes_while_a_thread_runs_and_not_while_all_sleep(group):
+    child = _child("import threading, time\n"
+                   "threading.Thread(target=time.sleep, args=(60,), daemon=True).start()\n"
+                   "print('sleeping', flush=True)\ntime.sleep(3)\n"
+                   "print('looping', flush=True)\nwhile True:\n    pass")
+    cgroups.join(group.folders, child.pid)
+    _go(child)
+    assert child.stdout.readline() == "sleeping\n"
+    assert len(group.threads()) == 2
+    # Both threads are asleep within moments (on a busy machine a thread waiting for a CPU
+    # counts as computing, so only "at some point" is certain).
+    deadline = time.monotonic() + 2
+    while group.computing() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not group.computing()
+    assert child.stdout.readline() == "looping\n"
+    assert all(group.computing() for _ in range(20))  # a busy loop is running or runnable
+    group.kill()
+    assert child.wait(timeout=30) == -signal.SIGKILL
 
 
 def test_when_the_oom_killer_fires_the_whole_group_is_stopped(group):
