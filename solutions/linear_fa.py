@@ -10,6 +10,8 @@ Arrays of a Markov chain under a fixed policy: ``P`` of shape (S, S) between non
 states (the missing mass of a row terminates), ``r`` of shape (S,) the expected reward of a
 step, ``mu`` of shape (S,) the state weighting, ``X`` of shape (S, d) the features.
 """
+import functools
+
 import numpy as np
 
 
@@ -345,6 +347,21 @@ def random_walk_trajectories(n_runs, n_episodes, rng, n_states=1000, max_jump=10
     return states, lengths.reshape(n_runs, n_episodes), outcomes.reshape(n_runs, n_episodes)
 
 
+def _checked_ns_alphas(ns, alphas):
+    ns, alphas = np.asarray(ns, dtype=np.int64), np.asarray(alphas, dtype=float)
+    if ns.ndim != 1 or alphas.ndim != 1 or len(ns) == 0 or len(alphas) == 0 or ns.min() < 1:
+        raise ValueError(f"ns (ints >= 1) and alphas must be non-empty 1-d, got {ns!r} and {alphas!r}")
+    return ns, alphas
+
+
+@functools.lru_cache(maxsize=1)
+def _random_walk_true_values():
+    from rlcourse.envs.random_walk_1000 import RandomWalk1000Env
+    values = RandomWalk1000Env().true_values()
+    values.flags.writeable = False
+    return values
+
+
 def nstep_td_aggregation_errors(trajectories, ns, alphas, v_pi, n_groups=20):
     """n-step semi-gradient TD with state aggregation on given random-walk trajectories, every n
     and every alpha at once (Sutton & Barto Figure 9.2 right), w starting at 0, gamma = 1.
@@ -370,10 +387,8 @@ def nstep_td_aggregation_errors(trajectories, ns, alphas, v_pi, n_groups=20):
         at the end of each episode.
     """
     states, lengths, outcomes = trajectories
-    ns, alphas = np.asarray(ns, dtype=np.int64), np.asarray(alphas, dtype=float)
+    ns, alphas = _checked_ns_alphas(ns, alphas)
     v_pi = np.asarray(v_pi, dtype=float)
-    if ns.ndim != 1 or alphas.ndim != 1 or len(ns) == 0 or len(alphas) == 0 or ns.min() < 1:
-        raise ValueError(f"ns (ints >= 1) and alphas must be non-empty 1-d, got {ns!r} and {alphas!r}")
     if len(v_pi) % n_groups:
         raise ValueError(f"{len(v_pi)} states do not split into {n_groups} equal groups")
     n_runs, n_episodes, _ = states.shape
@@ -416,7 +431,6 @@ def nstep_td_study(ns, alphas, n_runs, n_episodes, rng, n_groups=20):
         float array of shape (len(ns), len(alphas), n_runs): each run's average over episodes
         (the figure's curve is its mean over runs).
     """
-    from rlcourse.envs.random_walk_1000 import RandomWalk1000Env
-    v_pi = RandomWalk1000Env().true_values()
+    _checked_ns_alphas(ns, alphas)
     trajectories = random_walk_trajectories(n_runs, n_episodes, rng)
-    return nstep_td_aggregation_errors(trajectories, ns, alphas, v_pi, n_groups).mean(axis=-1)
+    return nstep_td_aggregation_errors(trajectories, ns, alphas, _random_walk_true_values(), n_groups).mean(axis=-1)
