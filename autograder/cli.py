@@ -50,8 +50,12 @@ def _setup(args) -> int:
 
 def _release(args) -> int:
     """Generate the student version of an assignment."""
-    path = _course(args).release(args.assignment)
+    course = _course(args)
+    path = course.release(args.assignment)
     print(f"student version of {args.assignment} in {path}")
+    for other, functions in course.answers_of_other_assignments(args.assignment).items():
+        print(f"note: it gives the graded answers of {other} ({', '.join(functions)}) as code: "
+              f"release it after {other} is due")
     return 0
 
 

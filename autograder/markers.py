@@ -8,3 +8,6 @@ and read when its notes are made.
 SOLUTION_BEGIN, SOLUTION_END = "### BEGIN SOLUTION", "### END SOLUTION"
 HIDDEN_BEGIN, HIDDEN_END = "### BEGIN HIDDEN TESTS", "### END HIDDEN TESTS"
 CUT_MARK = "more characters cut ..."  # ends the line that says how much of an output was cut
+# Notebook metadata key (in ``metadata.rl_course``) listing the graded answers of other
+# assignments that a notebook hands out as given code: {assignment: [function names]}.
+EARLIER_ANSWERS_KEY = "answers_of_other_assignments"

@@ -8,7 +8,9 @@ import sys
 import nbformat
 import pytest
 
-from autograder.authoring.notebooks import REPO, all_assignments, build, exercise_source, literal, path_of, render
+from autograder.authoring.notebooks import (REPO, all_assignments, answers_of_others, build,
+                                            exercise_source, literal, path_of, render)
+from autograder.markers import EARLIER_ANSWERS_KEY
 from autograder.authoring.spec import Assignment, Exercise, Test
 
 ASSIGNMENTS = all_assignments()
@@ -150,3 +152,43 @@ def test_array_literals_keep_values_and_dtype():
     array = np.array([[0.1, 1 / 3], [2.0, -np.pi]])
     back = eval(literal(array), {"np": np})
     assert back.dtype == array.dtype and np.array_equal(back, array)
+
+
+@pytest.mark.parametrize("assignment", ASSIGNMENTS, ids=lambda a: a.name)
+def test_graded_answers_of_other_assignments_are_declared_where_given(assignment):
+    # Every function of a Given cell that is another assignment's exercise is named in the
+    # notebook's metadata (which `release` reads to warn the instructor) and in a note heading
+    # the cell, so that no earlier answer is handed out unannounced. (The committed notebook:
+    # another test shows that it is what the generator writes.)
+    notebook = nbformat.read(path_of(assignment), as_version=4)
+    given = "\n".join(cell.source for cell in notebook.cells
+                      if cell.metadata.get("nbgrader", {}).get("locked")
+                      and not cell.metadata["nbgrader"].get("grade"))
+    expected = {}
+    for other in ASSIGNMENTS:
+        for item in other.cells if other is not assignment else ():
+            if isinstance(item, Exercise) and textwrap.dedent(inspect.getsource(item.function)).strip() in given:
+                expected.setdefault(other.name, []).append(item.function.__name__)
+    expected = {name: sorted(functions) for name, functions in expected.items()}
+    declared = notebook.metadata.get("rl_course", {}).get(EARLIER_ANSWERS_KEY, {})
+    assert declared == expected
+    for other, functions in declared.items():
+        assert any(cell.source.startswith(f"# The graded answers of {other} ({', '.join(functions)})")
+                   for cell in notebook.cells), other
+
+
+def test_chapter_4_declares_chapter_1s_answers():
+    ch04 = next(a for a in ASSIGNMENTS if a.name == "ch04_td")
+    assert answers_of_others(ch04) == {"ch01_intro": ["discounted_returns", "run_episode"]}
+
+
+@pytest.mark.slow
+def test_release_tells_the_instructor_which_earlier_answers_it_gives(tmp_path, capsys):
+    from autograder import cli
+    assert cli.main(["setup", str(tmp_path / "course")]) == 0
+    for name in ("ch01_intro", "ch04_td"):
+        assert cli.main(["release", str(tmp_path / "course"), name]) == 0
+    printed = capsys.readouterr().out
+    assert printed.count("note: it gives the graded answers") == 1
+    assert ("note: it gives the graded answers of ch01_intro (discounted_returns, run_episode) as "
+            "code: release it after ch01_intro is due") in printed

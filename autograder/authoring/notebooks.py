@@ -25,7 +25,7 @@ import numpy as np
 
 from autograder.authoring import assignments, hidden_checks
 from autograder.grading.judging import Verdict
-from autograder.markers import HIDDEN_BEGIN, HIDDEN_END, SOLUTION_BEGIN, SOLUTION_END
+from autograder.markers import EARLIER_ANSWERS_KEY, HIDDEN_BEGIN, HIDDEN_END, SOLUTION_BEGIN, SOLUTION_END
 from autograder.paths import NOTEBOOKS, REPO, VERDICTS
 from autograder.authoring.spec import Assignment, Code, Exercise, Given, Markdown, Test
 
@@ -103,8 +103,39 @@ def _meta(grade_id, *, grade=False, solution=False, locked=False, points=None):
     return {"nbgrader": meta}
 
 
-def cell_for(item, index: int, verdicts: dict):
-    """The notebook cell for one item of an assignment; a test's verdicts go into ``verdicts``."""
+def _exercise_owners(assignment: Assignment) -> dict[int, str]:
+    """id of every exercise function of the other assignments -> that assignment's name."""
+    return {id(item.function): other.name for other in all_assignments()
+            if other.name != assignment.name for item in other.cells if isinstance(item, Exercise)}
+
+
+def _answers_among(objects, owners: dict[int, str]) -> dict[str, list[str]]:
+    """{other assignment: sorted names of its exercises} among ``objects``."""
+    found = {}
+    for obj in objects:
+        if id(obj) in owners:
+            found.setdefault(owners[id(obj)], []).append(obj.__name__)
+    return {name: sorted(functions) for name, functions in sorted(found.items())}
+
+
+def answers_of_others(assignment: Assignment) -> dict[str, list[str]]:
+    """{other assignment: sorted names of its exercises} that ``assignment`` gives as code."""
+    given = [obj for item in assignment.cells if isinstance(item, Given) for obj in item.objects]
+    return _answers_among(given, _exercise_owners(assignment))
+
+
+def _given_source(item: Given, owners: dict[int, str]) -> str:
+    """A Given cell: the objects' source, headed by a note naming any other assignment's answers."""
+    notes = [f"# The graded answers of {name} ({', '.join(functions)}), given here: this notebook "
+             f"is released after {name} is due."
+             for name, functions in _answers_among(item.objects, owners).items()]
+    return "\n".join([*notes, "\n\n\n".join(textwrap.dedent(inspect.getsource(obj)).strip()
+                                              for obj in item.objects)])
+
+
+def cell_for(item, index: int, verdicts: dict, owners: dict[int, str] | None = None):
+    """The notebook cell for one item of an assignment; a test's verdicts go into ``verdicts``;
+    ``owners`` names the other assignments' exercises (``_exercise_owners``)."""
     v4 = nbformat.v4
     if isinstance(item, Markdown):
         return v4.new_markdown_cell(textwrap.dedent(item.text).strip())
@@ -112,8 +143,8 @@ def cell_for(item, index: int, verdicts: dict):
         return v4.new_code_cell(textwrap.dedent(item.source).strip(),
                                 metadata=_meta(item.grade_id, locked=True))
     if isinstance(item, Given):
-        source = "\n\n\n".join(textwrap.dedent(inspect.getsource(obj)).strip() for obj in item.objects)
-        return v4.new_code_cell(source, metadata=_meta(item.grade_id, locked=True))
+        return v4.new_code_cell(_given_source(item, owners or {}),
+                                metadata=_meta(item.grade_id, locked=True))
     if isinstance(item, Exercise):
         return v4.new_code_cell(exercise_source(item.function),
                                 metadata=_meta(item.function.__name__, solution=True))
@@ -129,7 +160,11 @@ def build(assignment: Assignment):
     notebook, verdicts = nbformat.v4.new_notebook(), {}
     notebook.metadata = {"kernelspec": KERNELSPEC,
                          "language_info": {"name": "python", "version": "3.11"}}
-    notebook.cells = [cell_for(item, i, verdicts) for i, item in enumerate(assignment.cells)]
+    answers = answers_of_others(assignment)
+    if answers:
+        notebook.metadata["rl_course"] = {EARLIER_ANSWERS_KEY: answers}
+    owners = _exercise_owners(assignment)
+    notebook.cells = [cell_for(item, i, verdicts, owners) for i, item in enumerate(assignment.cells)]
     for i, cell in enumerate(notebook.cells):
         cell.id = f"cell-{i:02d}"  # stable ids: regenerating gives the same file
     ids = [c.metadata["nbgrader"]["grade_id"] for c in notebook.cells if "nbgrader" in c.metadata]

@@ -5,6 +5,7 @@ The course directory is what nbgrader expects (``source/``, ``release/``, ``subm
 nbgrader's own apps through ``NbGraderAPI``, so an instructor may also use the plain
 ``nbgrader`` commands in the same directory.
 """
+import json
 import os
 import re
 import shutil
@@ -21,6 +22,7 @@ from traitlets.config import Config, PyFileConfigLoader
 
 from autograder.grading import judging, sandbox
 from autograder.grading.limits import Limits
+from autograder.markers import EARLIER_ANSWERS_KEY
 from autograder.paths import NOTEBOOKS
 
 COURSE_ID = "rl-course"
@@ -230,6 +232,13 @@ class Course:
     def _check_assignment(self, assignment: str) -> None:
         if assignment not in self.assignments:
             raise CourseError(f"unknown assignment {assignment!r}; this course has {self.assignments}")
+
+    def answers_of_other_assignments(self, assignment: str) -> dict[str, list[str]]:
+        """The graded answers of other assignments that this one gives as code, {assignment:
+        [function names]} (from its source notebook's metadata, written by the generator)."""
+        path = self.root / "source" / assignment / self.notebook_name(assignment)
+        metadata = json.loads(path.read_text(encoding="utf-8")).get("metadata", {})
+        return metadata.get("rl_course", {}).get(EARLIER_ANSWERS_KEY, {})
 
     def release(self, assignment: str) -> Path:
         """Generate the student version (``release/<assignment>/``): no solutions, no hidden tests."""
