@@ -91,9 +91,9 @@ def _export(args) -> int:
 
 
 def _feedback(args) -> int:
-    """Write feedback HTML for every graded student (visible tests only)."""
+    """Write feedback HTML for every graded student, or one (visible tests only)."""
     course = _course(args)
-    result = course.generate_feedback(args.assignment)
+    result = course.generate_feedback(args.assignment, args.student)
     if not result.success:
         raise CourseError(f"feedback failed:\n{result.error}")
     print(f"feedback in {course.root / 'feedback'}")
@@ -151,9 +151,8 @@ def parser() -> argparse.ArgumentParser:
         command.set_defaults(handler=handler)
         if name in ("setup", "grade"):
             command.add_argument("--cell-timeout", type=_positive, default=None,
-                                 help="CPU seconds one cell may use "
-                                      f"(default {DEFAULTS.cell_seconds}; waiting counts up to "
-                                      f"{DEFAULTS.wall_factor} times as long)")
+                                 help="CPU seconds one cell may use, and seconds it may wait "
+                                      f"without computing (default {DEFAULTS.cell_seconds})")
             command.add_argument("--submission-timeout", type=_positive, default=None,
                                  help="CPU seconds one submission may use in all "
                                       f"(default {DEFAULTS.submission_seconds})")
@@ -167,6 +166,9 @@ def parser() -> argparse.ArgumentParser:
             command.add_argument("--max-notebook-size", type=_file_size, default=None,
                                  help="largest submitted notebook (unpacked, for a zip), e.g. 20M "
                                       f"(default {DEFAULTS.notebook_bytes // 1000 ** 2}M)")
+        if name == "feedback":
+            command.add_argument("--student", default=None, metavar="ID",
+                                 help="only this student's feedback (default: every graded student)")
         if name == "grade":
             command.add_argument("--workers", type=_positive, default=os.cpu_count() or 1,
                                  help="worker processes (default: the number of cores)")

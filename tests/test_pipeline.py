@@ -157,9 +157,10 @@ def test_export_and_feedback(graded, name, tmp_path):
     assert float(rows[(name, "reference")]["score"]) == max_score
     assert float(rows[(name, "reference")]["max_score"]) == max_score
     assert float(rows[(name, "blank")]["score"]) == 0.0
-    assert cli.main(["feedback", str(course.root), name]) == 0
     for student, score in (("reference", max_score), ("blank", 0)):
+        assert cli.main(["feedback", str(course.root), name, "--student", student]) == 0
         page = (course.root / "feedback" / student / name / f"{name}.html").read_text(encoding="utf-8")
         # nbgrader's feedback template heads the page with the notebook's total, each rounded to 2 places.
         header = f"{name} (Score: {round(float(score), 2)} / {round(float(max_score), 2)})"
         assert header in page, f"{student}: no {header!r} in the feedback page"
+    assert sorted(path.name for path in (course.root / "feedback").iterdir()) == ["blank", "reference"]
