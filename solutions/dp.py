@@ -209,6 +209,42 @@ def value_iteration(mdp, theta=1e-8, max_sweeps=10_000, atol=1e-6):
     return v, greedy_policy(q_from_v(mdp, v), atol), sweep
 
 
+def largest_contraction_ratio(mdp, us, ws, pi=None, sweeps=1):
+    """The measured contraction ratio of a Bellman backup T over pairs of value functions:
+
+    max_i ||T^k u_i - T^k w_i||_inf / ||u_i - w_i||_inf,  with k = ``sweeps``,
+
+    both norms taken over the non-terminal states (terminal states are fixed at 0, so they are
+    no coordinates of the space). T is the expectation backup T^pi (``bellman_expectation_backup``)
+    when ``pi`` is given, the optimality backup T^* (the max over actions of ``q_from_v``) when
+    ``pi`` is None. The chapter proves the ratio is at most gamma^k.
+
+    Args:
+        mdp: the FiniteMDP.
+        us, ws: the pairs, two arrays of shape (n, S): pair i is (us[i], ws[i]), which must
+            differ in some non-terminal state.
+        pi: the policy, shape (S, A), or None for the optimality backup.
+        sweeps: k, how many times T is applied to each value function (>= 1).
+
+    Returns:
+        the largest ratio over the n pairs, a float (dimensionless).
+    """
+    live = ~mdp.terminal
+
+    def backup(v):
+        if pi is None:
+            return q_from_v(mdp, v).max(axis=1)
+        return bellman_expectation_backup(mdp, pi, v)
+
+    ratios = []
+    for u, w in zip(np.asarray(us, dtype=float), np.asarray(ws, dtype=float)):
+        tu, tw = u, w
+        for _ in range(sweeps):
+            tu, tw = backup(tu), backup(tw)
+        ratios.append(np.max(np.abs(tu - tw)[live]) / np.max(np.abs(u - w)[live]))
+    return float(np.max(ratios))
+
+
 # --- Given code and the book's figures -------------------------------------------------------
 
 def uniform_policy(mdp):

@@ -3,7 +3,7 @@
 BUGS = {
     # --- bellman_expectation_backup -----------------------------------------------------------
     "missing_gamma": ({"backup_values", "backup_terminal", "evaluation_converges",
-                       "policy_iteration_optimal"}, {"bellman_expectation_backup": '''
+                       "policy_iteration_optimal", "contraction_measured"}, {"bellman_expectation_backup": '''
 def bellman_expectation_backup(mdp, pi, v):
     v = np.where(mdp.terminal, 0.0, np.asarray(v, dtype=float))
     q = mdp.R + mdp.P @ v
@@ -18,13 +18,19 @@ def bellman_expectation_backup(mdp, pi, v):
             v_new[s] = np.sum(pi[s] * (mdp.R[s] + mdp.gamma * (mdp.P[s] @ successor)))
     return v_new
 '''}),
-    "bootstraps_from_terminal": ({"backup_terminal"}, {"bellman_expectation_backup": '''
+    "bootstraps_from_terminal": ({"backup_terminal", "contraction_measured"}, {"bellman_expectation_backup": '''
 def bellman_expectation_backup(mdp, pi, v):
     q = mdp.R + mdp.gamma * (mdp.P @ np.asarray(v, dtype=float))
     return np.sum(pi * q, axis=1)
 '''}),
+    "terminal_value_not_zeroed": ({"backup_terminal"}, {"bellman_expectation_backup": '''
+def bellman_expectation_backup(mdp, pi, v):
+    v = np.where(mdp.terminal, 0.0, np.asarray(v, dtype=float))
+    q = mdp.R + mdp.gamma * (mdp.P @ v)
+    return np.sum(pi * q, axis=1)
+'''}),
     "max_instead_of_expectation": ({"backup_values", "backup_terminal", "evaluation_sweeps",
-                                    "evaluation_converges"}, {"bellman_expectation_backup": '''
+                                    "evaluation_converges", "contraction_measured"}, {"bellman_expectation_backup": '''
 def bellman_expectation_backup(mdp, pi, v):
     v = np.where(mdp.terminal, 0.0, np.asarray(v, dtype=float))
     q = mdp.R + mdp.gamma * (mdp.P @ v)
@@ -132,9 +138,14 @@ def q_from_v(mdp, v):
     q = mdp.R + mdp.gamma * v[np.argmax(mdp.P, axis=2)]
     return np.where(mdp.terminal[:, None], 0.0, q)
 '''}),
-    "q_bootstraps_from_terminal": ({"q_terminal"}, {"q_from_v": '''
+    "q_bootstraps_from_terminal": ({"q_terminal", "contraction_measured"}, {"q_from_v": '''
 def q_from_v(mdp, v):
     return mdp.R + mdp.gamma * (mdp.P @ np.asarray(v, dtype=float))
+'''}),
+    "q_terminal_rows_not_zeroed": ({"q_terminal"}, {"q_from_v": '''
+def q_from_v(mdp, v):
+    v = np.where(mdp.terminal, 0.0, np.asarray(v, dtype=float))
+    return mdp.R + mdp.gamma * (mdp.P @ v)
 '''}),
     # --- greedy_actions and greedy_policy -----------------------------------------------------
     "exact_ties_only": ({"greedy_actions_ties"}, {"greedy_actions": '''
@@ -187,6 +198,40 @@ def value_iteration(mdp, theta=1e-8, max_sweeps=10_000, atol=1e-6):
         if delta < theta:
             break
     return v, greedy_policy(q_from_v(mdp, v), atol), sweep
+'''}),
+    # --- largest_contraction_ratio -----------------------------------------------------------
+    "contraction_norm_over_every_state": ({"contraction_measured"}, {"largest_contraction_ratio": '''
+def largest_contraction_ratio(mdp, us, ws, pi=None, sweeps=1):
+    def backup(v):
+        if pi is None:
+            return q_from_v(mdp, v).max(axis=1)
+        return bellman_expectation_backup(mdp, pi, v)
+
+    ratios = []
+    for u, w in zip(np.asarray(us, dtype=float), np.asarray(ws, dtype=float)):
+        tu, tw = u, w
+        for _ in range(sweeps):
+            tu, tw = backup(tu), backup(tw)
+        ratios.append(np.max(np.abs(tu - tw)) / np.max(np.abs(u - w)))
+    return float(np.max(ratios))
+'''}),
+    "contraction_of_the_last_sweep_only": ({"contraction_measured"}, {"largest_contraction_ratio": '''
+def largest_contraction_ratio(mdp, us, ws, pi=None, sweeps=1):
+    live = ~mdp.terminal
+
+    def backup(v):
+        if pi is None:
+            return q_from_v(mdp, v).max(axis=1)
+        return bellman_expectation_backup(mdp, pi, v)
+
+    ratios = []
+    for u, w in zip(np.asarray(us, dtype=float), np.asarray(ws, dtype=float)):
+        for _ in range(sweeps):
+            tu, tw = backup(u), backup(w)
+            ratio = np.max(np.abs(tu - tw)[live]) / np.max(np.abs(u - w)[live])
+            u, w = tu, tw
+        ratios.append(ratio)
+    return float(np.max(ratios))
 '''}),
 }
 
@@ -308,6 +353,22 @@ def policy_evaluation_in_place(mdp, pi, theta=1e-8, max_sweeps=10_000, v0=None):
         if delta < theta:
             break
     return v, sweep
+''',
+    },
+    "greedy_backup_and_stacked_pairs": {
+        "largest_contraction_ratio": '''
+def largest_contraction_ratio(mdp, us, ws, pi=None, sweeps=1):
+    # T* v = T^{greedy(v)} v: the expectation backup of the policy greedy for v (exact ties only).
+    def backup(v):
+        policy = greedy_policy(q_from_v(mdp, v), atol=0.0) if pi is None else pi
+        return bellman_expectation_backup(mdp, policy, v)
+
+    us, ws = np.array(us, dtype=float), np.array(ws, dtype=float)
+    distance = np.abs(us - ws)[:, ~mdp.terminal].max(axis=1)
+    for _ in range(sweeps):
+        us = np.array([backup(u) for u in us])
+        ws = np.array([backup(w) for w in ws])
+    return max(np.abs(us - ws)[:, ~mdp.terminal].max(axis=1) / distance)
 ''',
     },
 }

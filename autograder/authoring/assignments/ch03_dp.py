@@ -24,6 +24,10 @@ def _frozen_lake():
     return from_toy_text(gym.make("FrozenLake-v1", is_slippery=False), gamma=0.9)
 
 
+def _slippery_lake():
+    return from_toy_text(gym.make("FrozenLake-v1", is_slippery=True), gamma=0.99)
+
+
 # Whole-number values for the backup: its result must still be a float array.
 INTEGER_VALUES = [3, -1, 2, 0, 1]
 
@@ -124,6 +128,28 @@ def _optimal():
 def _vi_sweeps():
     return {"n_grid4": dp.value_iteration(_gridworld(), theta=1e-8)[2],
             "n_grid5": dp.value_iteration(_gridworld5(), theta=1e-8)[2]}
+
+
+def _contraction():
+    """The experiment's numbers: the largest contraction ratio on the pairs the test draws."""
+    grid5, grid, lake = _gridworld5(), _gridworld(), _slippery_lake()
+    ratio = dp.largest_contraction_ratio
+    us, ws = np.random.default_rng(34).normal(size=(2, 50, grid5.n_states))
+    u = np.random.default_rng(35).normal(size=(1, grid.n_states))
+    pi_random = np.random.default_rng(36).dirichlet(np.ones(grid5.n_actions), size=grid5.n_states)
+    us4, ws4 = np.random.default_rng(37).normal(size=(2, 30, grid.n_states))
+    ul, wl = np.random.default_rng(38).normal(size=(2, 20, lake.n_states))
+    pi5, pi4, pi_lake = dp.uniform_policy(grid5), dp.uniform_policy(grid), dp.uniform_policy(lake)
+    cases = {"random5": ratio(grid5, us, ws, pi=pi5, sweeps=3),
+             "shift4_10": ratio(grid, u, u + 1.0, pi=pi4, sweeps=10),
+             "optimal5_1": ratio(grid5, us, ws), "optimal5_4": ratio(grid5, us, ws, sweeps=4),
+             "other_policy5": ratio(grid5, us[:10], ws[:10], pi=pi_random, sweeps=2),
+             "random4": ratio(grid, us4, ws4, pi=pi4), "optimal4_5": ratio(grid, us4, ws4, sweeps=5),
+             "terminal4": ratio(grid, us4, ws4 + 10.0 * grid.terminal, pi=pi4, sweeps=2),
+             "shift4_optimal_5": ratio(grid, u, u + 1.0, sweeps=5),
+             "lake_random": ratio(lake, ul, wl, pi=pi_lake, sweeps=3)}
+    cases["random5_shown"], cases["shift4_10_shown"] = round(cases["random5"], 4), round(cases["shift4_10"], 4)
+    return cases
 
 
 def _greedy_check(policy: str, name: str, described: str, deterministic: bool = False) -> str:
@@ -435,4 +461,72 @@ ASSIGNMENT = Assignment("ch03_dp", [
                     "deterministic FrozenLake, whose values stop changing after a few sweeps")
         check_close(v_lake, $vi_exact[0], "v* of deterministic FrozenLake after those sweeps")
     """, expected=lambda: {**_vi_sweeps(), **_exact_cases()}),
+    Markdown(r"""
+        ## 8. Experiment: how much one backup contracts
+
+        The chapter page proves that both backups are $\gamma$-contractions in the $\infty$-norm,
+        $\|T u - T w\|_\infty \le \gamma \|u - w\|_\infty$ for every pair of value functions
+        $u, w$, so that $k$ sweeps bring any two at least $\gamma^k$ times closer: that is why
+        policy evaluation and value iteration converge from any start, and why the page's error
+        bound $\|v_k - v_*\|_\infty \le \gamma^k \|v_0 - v_*\|_\infty$ holds. Measure it instead
+        of taking it on trust. For each pair $(u_i, w_i)$ apply the backup $k$ times to both (your
+        `bellman_expectation_backup` for $T^\pi$; the largest entry of each row of your `q_from_v`
+        for $T^*$) and return the largest ratio
+
+        $$\max_i \frac{\|T^k u_i - T^k w_i\|_\infty}{\|u_i - w_i\|_\infty},$$
+
+        both norms over the **non-terminal states only**: a terminal state is fixed at 0, so
+        whatever $u$ and $w$ hold there is no part of the distance. A loop over the pairs is fine.
+
+        The test runs your experiment and checks the numbers it shows. On the 5x5 gridworld
+        ($\gamma = 0.9$) random pairs stay below $\gamma^k$, while a pair that differs by the same
+        constant in every state, $w = u + c$, reaches $\gamma^k$ exactly: the bound cannot be
+        improved. On the 4x4 gridworld ($\gamma = 1$) one sweep does not bring that pair any
+        closer (ratio 1), yet ten sweeps do, because every episode ends: the contraction over
+        several steps that the page mentions.
+    """),
+    Exercise(dp.largest_contraction_ratio),
+    Test("contraction_measured", 2, visible="""
+        # 5x5 gridworld (gamma = 0.9), random policy, k = 3 sweeps: over 50 random pairs the largest
+        # ratio is $random5_shown, below gamma^3 = 0.729; the pair (u, u + 1) gives gamma^3 itself.
+        grid5 = gym.make("rlcourse/GridWorld5x5-v0").unwrapped.mdp()
+        us, ws = np.random.default_rng(34).normal(size=(2, 50, grid5.n_states))
+        check_close(largest_contraction_ratio(grid5, us, ws, pi=uniform_policy(grid5), sweeps=3), $random5,
+                    "largest_contraction_ratio(grid5, us, ws, pi=uniform_policy(grid5), sweeps=3), 50 random pairs")
+        check_close(largest_contraction_ratio(grid5, us[:1], us[:1] + 1.0, pi=uniform_policy(grid5), sweeps=3),
+                    0.9 ** 3, "ratio of the pair (u, u + 1) on grid5 after 3 sweeps (gamma^3)")
+        # 4x4 gridworld (gamma = 1): one sweep leaves (u, u + 1) as far apart as before; ten sweeps
+        # bring the pair to $shift4_10_shown of its distance.
+        grid = gym.make("rlcourse/GridWorld4x4-v0").unwrapped.mdp()
+        u = np.random.default_rng(35).normal(size=(1, grid.n_states))
+        check_close(largest_contraction_ratio(grid, u, u + 1.0, pi=uniform_policy(grid), sweeps=1), 1.0,
+                    "ratio of the pair (u, u + 1) on the 4x4 gridworld after one sweep")
+        check_close(largest_contraction_ratio(grid, u, u + 1.0, pi=uniform_policy(grid), sweeps=10), $shift4_10,
+                    "ratio of the pair (u, u + 1) on the 4x4 gridworld after ten sweeps")
+    """, hidden="""
+        # The optimality backup T^* (pi=None) on the same pairs.
+        check_close(largest_contraction_ratio(grid5, us, ws), $optimal5_1,
+                    "largest ratio of T^* (pi=None) on grid5 over 50 random pairs, one sweep (the default)")
+        check_close(largest_contraction_ratio(grid5, us, ws, sweeps=4), $optimal5_4,
+                    "largest ratio of T^* on grid5 over 50 random pairs, 4 sweeps")
+        pi_random = np.random.default_rng(36).dirichlet(np.ones(grid5.n_actions), size=grid5.n_states)
+        check_close(largest_contraction_ratio(grid5, us[:10], ws[:10], pi=pi_random, sweeps=2), $other_policy5,
+                    "largest ratio of T^pi on grid5 for a random stochastic policy, 10 pairs, 2 sweeps")
+        us4, ws4 = np.random.default_rng(37).normal(size=(2, 30, grid.n_states))
+        check_close(largest_contraction_ratio(grid, us4, ws4, pi=uniform_policy(grid)), $random4,
+                    "largest ratio of T^pi (random policy) on the 4x4 gridworld over 30 random pairs, one sweep")
+        check_close(largest_contraction_ratio(grid, us4, ws4, sweeps=5), $optimal4_5,
+                    "largest ratio of T^* on the 4x4 gridworld over 30 random pairs, 5 sweeps")
+        check_close(largest_contraction_ratio(grid, u, u + 1.0, sweeps=5), $shift4_optimal_5,
+                    "ratio of T^* for the pair (u, u + 1) on the 4x4 gridworld, 5 sweeps")
+        # Pairs that differ most in the terminal states, which are no part of the distance.
+        check_close(largest_contraction_ratio(grid, us4, ws4 + 10.0 * grid.terminal, pi=uniform_policy(grid), sweeps=2),
+                    $terminal4, "largest ratio on the 4x4 gridworld for pairs that differ by 10 more in the "
+                    "terminal states (both norms over the non-terminal states), 2 sweeps")
+        lake = from_toy_text(gym.make("FrozenLake-v1", is_slippery=True), gamma=0.99)
+        ul, wl = np.random.default_rng(38).normal(size=(2, 20, lake.n_states))
+        check_close(largest_contraction_ratio(lake, ul, wl, pi=uniform_policy(lake), sweeps=3), $lake_random,
+                    "largest ratio of T^pi (random policy) on slippery FrozenLake (gamma 0.99, holes and goal "
+                    "terminal), 20 pairs, 3 sweeps")
+    """, expected=_contraction),
 ])
