@@ -379,13 +379,15 @@ ASSIGNMENT = Assignment("ch05_fa", [
     Exercise(tc.semi_gradient_sarsa),
     Test("sarsa_mountain_car", 2, visible="""
         # Sutton & Barto Figure 10.2, alpha = 0.5 / 8, epsilon = 0: the first episodes take
-        # around 1,000 steps or more; within 30 episodes they fall near 200.
-        w, steps = semi_gradient_sarsa(mountain_car(), mountain_car_coder(), 30, 0.5 / 8, 0.0,
+        # around 1,000 steps or more; within 30 episodes they fall near 200. Episodes are cut at
+        # 3,000 steps (those of these runs take at most 2,503), so a learner that does not learn
+        # is caught in seconds.
+        w, steps = semi_gradient_sarsa(mountain_car(3_000), mountain_car_coder(), 30, 0.5 / 8, 0.0,
                                        np.random.default_rng(1), seed=1)
         check_equal(np.shape(w), [3, 4096], "the shape of w (one table per action)")
         check_between(np.mean(steps[20:]), 1.0, $sarsa_bound, "the mean length of episodes 21..30")
     """, hidden="""
-        w, steps = semi_gradient_sarsa(mountain_car(), mountain_car_coder(), 30, 0.5 / 8, 0.0,
+        w, steps = semi_gradient_sarsa(mountain_car(3_000), mountain_car_coder(), 30, 0.5 / 8, 0.0,
                                        np.random.default_rng(42), seed=42)
         check_between(np.mean(np.asarray(steps)[20:]), 1.0, $sarsa_bound,
                       "the mean length of episodes 21..30 of another run")
