@@ -157,16 +157,16 @@ def random_walk_episodes_visits(n_episodes, rng, n_states=1000, max_jump=100, n_
     outcomes = np.zeros(n_episodes)
     size = n_states // n_groups
     for begin in range(0, n_episodes, chunk):
-        end = min(begin + chunk, n_episodes)
-        state = np.full(end - begin, n_states // 2)
-        alive = np.arange(end - begin)
+        alive = np.arange(begin, min(begin + chunk, n_episodes))  # the episodes not yet ended
+        state = np.full(len(alive), n_states // 2)  # and their states
         while len(alive):
-            np.add.at(counts, (begin + alive, (state[alive] - 1) // size), 1)
-            jumps = rng.integers(1, max_jump + 1, size=len(alive)) * np.where(rng.random(len(alive)) < 0.5, -1, 1)
-            state[alive] += jumps
-            left, right = state[alive] < 1, state[alive] > n_states
-            outcomes[begin + alive[left]], outcomes[begin + alive[right]] = -1.0, 1.0
-            alive = alive[~(left | right)]
+            counts[alive, (state - 1) // size] += 1  # one visit per episode: no repeated index
+            state = state + rng.integers(1, max_jump + 1, size=len(alive)) * np.where(
+                rng.random(len(alive)) < 0.5, -1, 1)
+            left, right = state < 1, state > n_states
+            outcomes[alive[left]], outcomes[alive[right]] = -1.0, 1.0
+            going = ~(left | right)
+            alive, state = alive[going], state[going]
     return counts, outcomes
 
 
@@ -175,17 +175,19 @@ def gradient_mc_aggregation(n_episodes, alpha, rng, n_groups=10):
 
     With gamma = 1 every return of an episode equals its final reward G, and with one-hot
     features k visits to a group move its weight to G + (1 - alpha)^k (w - G): exactly the k
-    sequential updates of ``gradient_mc_update``, done per episode.
+    sequential updates of ``gradient_mc_update``, done per episode, and the episodes' updates
+    in closed form.
 
     Returns:
         w after ``n_episodes`` episodes, shape (n_groups,).
     """
     counts, outcomes = random_walk_episodes_visits(n_episodes, rng, n_groups=n_groups)
-    decay = (1.0 - alpha) ** counts
-    w = np.zeros(n_groups)
-    for d, g in zip(decay, outcomes):
-        w = g + d * (w - g)
-    return w
+    # From w = 0, w_{e+1} = G_e + d_e (w_e - G_e) per group ends at
+    # sum_e (1 - d_e) G_e prod_{k > e} d_k, with d_e = (1 - alpha)^{k_e}: the products as sums
+    # of logs over the later episodes.
+    log_decay = counts * np.log1p(-alpha)  # (n_episodes, n_groups)
+    later = np.cumsum(log_decay[::-1], axis=0)[::-1] - log_decay
+    return np.sum(-np.expm1(log_decay) * outcomes[:, None] * np.exp(later), axis=0)
 
 
 def semi_gradient_td0_aggregation(n_episodes, alpha, rng, n_groups=10, n_states=1000, max_jump=100,
