@@ -191,6 +191,54 @@ def run_testbed(agent, n_steps, rng, k=10, q_mean=0.0):
     return run_bandit(agent, GaussianBandits(agent.n_runs, k, rng, q_mean), n_steps, rng)
 
 
+def contextual_bandit_experiment(means, epsilon, n_steps, n_runs, rng):
+    """Epsilon-greedy that tells contexts apart against epsilon-greedy that ignores them.
+
+    At every step each run is in a context c drawn uniformly at random from the rows of
+    ``means``; the learner sees c, pulls an arm a and gets a reward drawn from
+    N(means[c, a], 1). The contextual learner keeps sample averages Q(c, a) and counts N(c, a),
+    one table per context (all 0 at the start, updated incrementally), and chooses by
+    ``epsilon_greedy`` on its current context's row Q(c, .). The blind learner plays the same
+    kind of steps with one table Q(a), N(a), as in sections 1-3. Each learner plays ``n_runs``
+    independent runs of ``n_steps`` steps (whether the two share the draws of contexts does
+    not matter).
+
+    Args:
+        means: q(c, a), the expected reward of arm a in context c, shape (n_contexts, k).
+        epsilon: the exploration probability of both learners.
+        n_steps: steps per run.
+        n_runs: independent runs of each learner.
+        rng: numpy Generator, the only source of randomness (contexts, choices, rewards).
+
+    Returns:
+        (contextual, blind): each learner's reward per step, averaged over all steps and runs
+        (two floats, in reward units).
+    """
+    n_contexts, k = means.shape
+    runs = np.arange(n_runs)
+
+    # One step of every run for a learner with tables Q, N of shape (n_runs, n_contexts, k)
+    # that sees context seen[r] in run r (and is paid by the true one): the summed reward.
+    def play(estimates, counts, seen, contexts):
+        actions = epsilon_greedy(estimates[runs, seen], epsilon, rng)
+        rewards = rng.normal(means[contexts, actions])
+        pulled = runs, seen, actions
+        counts[pulled] += 1
+        estimates[pulled] += (rewards - estimates[pulled]) / counts[pulled]
+        return rewards.sum()
+
+    contextual_q, contextual_n = np.zeros((n_runs, n_contexts, k)), np.zeros((n_runs, n_contexts, k))
+    blind_q, blind_n = np.zeros((n_runs, n_contexts, k)), np.zeros((n_runs, n_contexts, k))
+    totals = np.zeros(2)
+    for _ in range(n_steps):
+        contexts = rng.integers(n_contexts, size=n_runs)
+        # The blind learner takes every context for context 0, so it uses one table.
+        totals += [play(contextual_q, contextual_n, contexts, contexts),
+                   play(blind_q, blind_n, np.zeros_like(contexts), contexts)]
+    contextual, blind = totals / (n_steps * n_runs)
+    return float(contextual), float(blind)
+
+
 # --- Agents: given code in the notebook, batched over runs ----------------------------------
 
 class SampleAverageAgent:

@@ -1,4 +1,8 @@
 """Planted bugs and alternative answers for the chapter 2 exercises."""
+from solutions import bandits
+
+from tests.submissions.editing import edit as _edit
+
 
 BUGS = {
     "count_off_by_one": ({"incremental_mean_values"}, {"incremental_mean": '''
@@ -93,6 +97,12 @@ def run_bandit(agent, bandits, n_steps, rng):
         mean_regret[t - 1] = bandits.regret(actions).mean()
     return BanditResult(mean_reward, optimal_fraction, mean_regret)
 '''}),
+    # Each run stays in one context for all its steps: the blind learner then learns that
+    # context's best arm as well as the contextual one does.
+    "context_drawn_once_per_run": ({"contextual_bandit_rewards"}, _edit(
+        bandits.contextual_bandit_experiment,
+        "    for _ in range(n_steps):\n        contexts = rng.integers(n_contexts, size=n_runs)\n",
+        "    contexts = rng.integers(n_contexts, size=n_runs)\n    for _ in range(n_steps):\n")),
 }
 
 ALTERNATIVES = {
@@ -178,6 +188,31 @@ def run_bandit(agent, bandits, n_steps, rng):
         t += 1
     columns = np.array(history).reshape(n_steps, 3).T
     return BanditResult(columns[0], columns[1], columns[2])
+''',
+        # One learner after the other, each with its own contexts, the noise drawn before the
+        # arm, and Q as a sum over a count instead of incremental means.
+        "contextual_bandit_experiment": '''
+def contextual_bandit_experiment(means, epsilon, n_steps, n_runs, rng):
+    n_contexts, k = means.shape
+    runs = np.arange(n_runs)
+    averages = []
+    for n_tables in (n_contexts, 1):  # the contextual learner, then the blind one
+        sums = np.zeros((n_runs, n_tables, k))
+        counts = np.zeros((n_runs, n_tables, k))
+        total = 0.0
+        for _ in range(n_steps):
+            noise = rng.standard_normal(n_runs)
+            contexts = rng.integers(n_contexts, size=n_runs)
+            table = contexts % n_tables
+            q = np.divide(sums[runs, table], counts[runs, table],
+                          out=np.zeros((n_runs, k)), where=counts[runs, table] > 0)
+            actions = np.asarray(epsilon_greedy(q, epsilon, rng))
+            rewards = means[contexts, actions] + noise
+            sums[runs, table, actions] += rewards
+            counts[runs, table, actions] += 1
+            total += rewards.sum()
+        averages.append(total / (n_steps * n_runs))
+    return averages[0], averages[1]
 ''',
     },
 }

@@ -123,6 +123,48 @@ def _testbed_statistics():
             "optimal": float(np.mean(optimal)), "optimal_tol": float(max(5 * np.std(optimal, ddof=1), 0.02))}
 
 
+# The contextual bandit of the visible test: arm 0 is best in context 0, arm 2 in context 1, and
+# arm 1, best on average over the two, is best in neither.
+CONTEXT_MEANS = [[1.0, 0.6, 0.0], [0.0, 0.6, 1.0]]
+CONTEXT_VISIBLE = {"epsilon": 0.1, "steps": 300, "runs": 500}
+# The hidden tests' bandits: (means, epsilon, steps, runs). All means far below 0, so that 0 is
+# an optimistic start and estimates that lag behind the sample average by a fraction of it show;
+# four contexts of two arms with little exploration; two contexts with the same arms, where
+# telling them apart only splits the data.
+CONTEXT_HIDDEN = {
+    "negative": ([[-7.0, -6.0, -7.5, -6.6], [-6.2, -7.0, -6.5, -7.1], [-7.3, -6.8, -6.0, -6.4]], 0.05, 250, 400),
+    "four_contexts": ([[0.8, 0.2], [0.1, 0.5], [0.6, 0.7], [0.3, -0.4]], 0.05, 250, 400),
+    "same_arms": ([[0.2, 0.9, 0.5], [0.2, 0.9, 0.5]], 0.1, 250, 400),
+}
+CONTEXT_SEEDS = 48
+
+
+def _context_band(means, epsilon, steps, runs) -> dict:
+    """Mean +- tolerance of each learner's average reward over CONTEXT_SEEDS seeds of the reference."""
+    results = np.array([ref.contextual_bandit_experiment(np.array(means), epsilon, steps, runs,
+                                                         np.random.default_rng(200 + seed))
+                        for seed in range(CONTEXT_SEEDS)])
+    # Five seed-to-seed standard deviations, and never tighter than 0.01, around the mean (16
+    # seeds can underestimate the deviation by half; 48 give it within about 10%).
+    tolerance = np.maximum(5 * results.std(axis=0, ddof=1), 0.01)
+    # Rounded outwards to 3 decimals, so that the visible test prints short numbers.
+    low = np.floor((results.mean(axis=0) - tolerance) * 1000) / 1000
+    high = np.ceil((results.mean(axis=0) + tolerance) * 1000) / 1000
+    return {"contextual_low": float(low[0]), "contextual_high": float(high[0]),
+            "blind_low": float(low[1]), "blind_high": float(high[1])}
+
+
+def _context_cases() -> dict:
+    """The visible bandit's bands and ceilings, and each hidden bandit's bands, prefixed by its name."""
+    visible = CONTEXT_VISIBLE
+    values = {**_context_band(CONTEXT_MEANS, visible["epsilon"], visible["steps"], visible["runs"]),
+              "context_means": CONTEXT_MEANS, **{name: value for name, value in visible.items()}}
+    for name, case in CONTEXT_HIDDEN.items():
+        values.update({f"{name}_{key}": value for key, value in zip(("means", "epsilon", "steps", "runs"), case)})
+        values.update({f"{name}_{key}": value for key, value in _context_band(*case).items()})
+    return values
+
+
 ASSIGNMENT = Assignment("ch02_bandits", [
     introduction("Chapter 2 exercises: multi-armed bandits", """
         Every function works on one bandit, with values of shape `(k,)`, **and** on a batch of
@@ -386,4 +428,54 @@ ASSIGNMENT = Assignment("ch02_bandits", [
         check_between(result.optimal_fraction[-100:].mean(), $optimal - $optimal_tol, $optimal + $optimal_tol,
                       "optimal-action share over the last 100 steps against the reference runner")
     """, expected=lambda: {"runs": TESTBED_RUNS, **_testbed_statistics()}),
+    Markdown("""
+        ## 8. An experiment: the contextual bandit
+
+        In a contextual bandit (associative search, the last section of the chapter's page) each
+        step starts in a context $c$, drawn at random and shown to the agent, and arm $a$ pays
+        $q(c, a)$ on average. A learner that keeps one table $Q(c, \\cdot)$ per context can reach
+        $\\frac{1}{|\\mathcal{C}|}\\sum_c \\max_a q(c, a)$ per step when contexts are equally likely; a
+        learner that ignores the context is a plain bandit learner on the averaged arms and can
+        reach only $\\max_a \\frac{1}{|\\mathcal{C}|}\\sum_c q(c, a)$. Which is larger, and by how
+        much does each learner fall short of its ceiling in a few hundred steps?
+
+        Write the experiment with your own `epsilon_greedy`: run both learners and return the
+        average reward per step of each. The test runs it on two
+        contexts where arm 0 is best in the first, arm 2 in the second, and arm 1, which pays
+        0.6 in both, is the best arm on average but the best in neither: compare your two
+        numbers with the ceilings 1.0 and 0.6. The tolerances are five seed-to-seed standard
+        deviations of the reference experiment, so any correct order of drawing random numbers
+        passes.
+    """),
+    Exercise(ref.contextual_bandit_experiment),
+    Test("contextual_bandit_rewards", 2, visible="""
+        # Arm 0 pays 1 in context 0, arm 2 pays 1 in context 1, arm 1 pays 0.6 in both: the
+        # ceilings are 1.0 per step with the context and 0.6 without it.
+        rng = np.random.default_rng(11)
+        contextual, blind = contextual_bandit_experiment(np.array($context_means), $epsilon, $steps, $runs, rng)
+        check_between(contextual, $contextual_low, $contextual_high,
+                      "average reward per step of the contextual learner, epsilon=0.1, 300 steps, 500 runs")
+        check_between(blind, $blind_low, $blind_high,
+                      "average reward per step of the learner that ignores the context, the same experiment")
+    """, hidden="""
+        rng = np.random.default_rng(12)
+        contextual, blind = contextual_bandit_experiment(np.array($negative_means), $negative_epsilon,
+                                                         $negative_steps, $negative_runs, rng)
+        check_between(contextual, $negative_contextual_low, $negative_contextual_high,
+                      "contextual learner on 3 contexts of 4 arms whose means are all below 0")
+        check_between(blind, $negative_blind_low, $negative_blind_high,
+                      "learner ignoring the context on 3 contexts of 4 arms whose means are all below 0")
+        contextual, blind = contextual_bandit_experiment(np.array($four_contexts_means), $four_contexts_epsilon,
+                                                         $four_contexts_steps, $four_contexts_runs, rng)
+        check_between(contextual, $four_contexts_contextual_low, $four_contexts_contextual_high,
+                      "contextual learner on 4 contexts of 2 arms, epsilon=0.05")
+        check_between(blind, $four_contexts_blind_low, $four_contexts_blind_high,
+                      "learner ignoring the context on 4 contexts of 2 arms, epsilon=0.05")
+        contextual, blind = contextual_bandit_experiment(np.array($same_arms_means), $same_arms_epsilon,
+                                                         $same_arms_steps, $same_arms_runs, rng)
+        check_between(contextual, $same_arms_contextual_low, $same_arms_contextual_high,
+                      "contextual learner on 2 contexts whose arms pay the same")
+        check_between(blind, $same_arms_blind_low, $same_arms_blind_high,
+                      "learner ignoring the context on 2 contexts whose arms pay the same")
+    """, expected=_context_cases),
 ])
