@@ -140,3 +140,14 @@ def test_committed_equivalents_name_existing_mutants():
     existing = {(a.name, m.key) for a in all_assignments() for m in mutation.assignment_mutants(a)[0]}
     stale = set(equivalents) - existing
     assert not stale, f"equivalents that no longer name a mutant: {sorted(stale)}"
+
+
+def test_only_keeps_the_mutants_whose_key_contains_a_text():
+    keys, _ = _keys()
+    mutants = list(keys.values())
+    chosen = mutation.matching(mutants, ["np.argmax", "`max` -> `min`"])
+    assert {m.key for m in chosen} == {"example: `np.argmax` -> `np.argmin`", "example: drop `best = np.argmax(q)`",
+                                       "example: `max` -> `min`"}
+    assert chosen == [m for m in mutants if m in chosen], "the selection keeps the mutants' order"
+    assert mutation.matching(mutants, None) == mutants == mutation.matching(mutants, [])
+    assert mutation.matching(mutants, ["no such change"]) == []

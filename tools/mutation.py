@@ -1,6 +1,6 @@
 """Mutation testing of the assignments: how many single-point changes to the answers lose points.
 
-    python tools/mutation.py [ASSIGNMENT ...] [--seed S] [--max N] [--list] [--json FILE]
+    python tools/mutation.py [ASSIGNMENT ...] [--seed S] [--max N] [--only TEXT ...] [--list] [--json FILE]
 
 Each mutant is the reference answer of one exercise with one change to its body (the solution
 region): an arithmetic or comparison operator flipped, a constant shifted by one, max/min,
@@ -17,7 +17,9 @@ result) is equivalent; any other survivor is a gap in the tests. The score is
 killed / (mutants run - equivalent ones).
 
 Slow (every mutant is a graded notebook): not part of the test suite. ``--max N`` grades a
-sample of N mutants per assignment, the same sample for the same ``--seed``.
+sample of N mutants per assignment, the same sample for the same ``--seed``; ``--only TEXT``
+(repeatable) grades only the mutants whose key contains one of the texts, e.g. to check the
+survivors a stronger test was written for.
 """
 import argparse
 import ast
@@ -237,6 +239,13 @@ def assignment_mutants(assignment) -> tuple[list[Mutant], Skipped]:
     return everything, skipped
 
 
+def matching(mutants: list[Mutant], texts: list[str] | None) -> list[Mutant]:
+    """The mutants whose key contains one of ``texts`` (all when there are none), in order."""
+    if not texts:
+        return list(mutants)
+    return [m for m in mutants if any(text in m.key for text in texts)]
+
+
 def sample(mutants: list[Mutant], n: int | None, seed: int) -> list[Mutant]:
     """``n`` of the mutants chosen by ``seed`` (all when n is None), kept in their order."""
     if n is None or n >= len(mutants):
@@ -338,7 +347,7 @@ def grade(assignment, mutants, workdir: Path, workers: int, cell_timeout: int,
 
 def run(assignment, args, equivalents) -> Result:
     mutants, skipped = assignment_mutants(assignment)
-    chosen = sample(mutants, args.max, args.seed)
+    chosen = sample(matching(mutants, args.only), args.max, args.seed)
     result = Result(assignment.name, chosen, skipped)
     wall, cpu = time.perf_counter(), _cpu()
     with tempfile.TemporaryDirectory(prefix=f"mutation-{assignment.name}-", dir=args.workdir) as work:
@@ -399,6 +408,8 @@ def main(argv=None) -> int:
     parser.add_argument("--seed", type=int, default=0, help="which sample --max takes (default 0)")
     parser.add_argument("--max", type=int, default=None, metavar="N",
                         help="grade a sample of N mutants per assignment (default: all)")
+    parser.add_argument("--only", action="append", default=None, metavar="TEXT",
+                        help="grade only the mutants whose key contains TEXT (may be given several times)")
     parser.add_argument("--list", action="store_true", help="only list the mutants, grade nothing")
     parser.add_argument("--workers", type=int, default=None, help="grading workers (default: cores)")
     parser.add_argument("--cell-timeout", type=int, default=20,
@@ -421,7 +432,7 @@ def main(argv=None) -> int:
     if args.list:
         for assignment in chosen:
             mutants, skipped = assignment_mutants(assignment)
-            for mutant in sample(mutants, args.max, args.seed):
+            for mutant in sample(matching(mutants, args.only), args.max, args.seed):
                 print(f"{assignment.name}  [{mutant.family}]  {mutant.key}")
             print(f"{assignment.name}: {len(mutants)} mutants ({skipped.not_compiling} not compiling "
                   f"and {skipped.identical} identical skipped)")
