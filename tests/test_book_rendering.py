@@ -1,7 +1,7 @@
 """The book's math renders in a real browser with no network: headless Chromium loads each
 chapter from disk, MathJax (served by the build) typesets it, and no formula fails. Every display
-equation fits the text column on a 1280 px screen; the count that does not at 390 px (a phone)
-is printed."""
+equation fits the text column on a 1280 px screen and on a 390 px one (a phone); the counts
+are printed."""
 import json
 import os
 import re
@@ -138,19 +138,18 @@ def devtools():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("chapter", CHAPTERS)
-def test_display_equations_fit_the_column_at_1280_px_and_are_counted_at_390(devtools, capsys, chapter):
+def test_display_equations_fit_the_column_at_1280_px_and_at_390_px(devtools, capsys, chapter):
     page = HTML / "book" / f"{chapter}.html"
     counts, too_wide = {}, []
     for width in (1280, 390):
         equations = devtools.evaluate(page.as_uri(), width, MEASURE_EQUATIONS)
         wide = [i for i, eq in enumerate(equations) if eq["width"] > eq["column"] + 1]  # 1 px rounding
         counts[width] = (len(wide), len(equations))
-        if width == 1280:
-            too_wide = [f"equation {i + 1}: {equations[i]['width']:.0f} px in a "
-                        f"{equations[i]['column']} px column" for i in wide]
+        too_wide += [f"equation {i + 1} at {width} px: {equations[i]['width']:.0f} px in a "
+                     f"{equations[i]['column']} px column" for i in wide]
     with capsys.disabled():
         print(f"\n{chapter}: display equations wider than the column: "
               + ", ".join(f"{wide} of {total} at {width} px" for width, (wide, total) in counts.items()))
     assert counts[1280][1] == page.read_text(encoding="utf-8").count('<div class="math'), (
         "MathJax did not typeset every display equation")
-    assert not too_wide, f"{chapter}: display equations wider than the text column at 1280 px: {too_wide}"
+    assert not too_wide, f"{chapter}: display equations wider than the text column: {too_wide}"
