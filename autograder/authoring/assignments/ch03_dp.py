@@ -426,7 +426,11 @@ ASSIGNMENT = Assignment("ch03_dp", [
         check_close(np.asarray(v)[:5], [22.0, 24.4, 22.0, 19.4, 17.5], "top row of v* from policy_iteration (Fig 3.5)",
                     atol=0.05, rtol=0)
 """ + _greedy_check("pi", "grid5", "the policy of policy_iteration(grid5)"), hidden=_control_hidden(
-        "policy_iteration", "pi, v, _, _"), expected=_optimal),
+        "policy_iteration", "pi, v, _, _") + """
+        # The cap: max_iterations=2 stops after the second evaluation.
+        check_equal(policy_iteration(grid5, max_iterations=2)[2], $pi_capped,
+                    "evaluations run by policy_iteration(grid5, max_iterations=2)")
+""", expected=lambda: {**_optimal(), "pi_capped": dp.policy_iteration(_gridworld5(), max_iterations=2)[2]}),
     Markdown(r"""
         ## 7. Value iteration
 
