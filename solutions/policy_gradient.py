@@ -73,6 +73,9 @@ def softmax_log_prob(theta, features, actions):
 
     Returns:
         float array of shape (N,).
+
+    Raises:
+        ValueError: unless ``actions`` are N integers in 0..A-1 (``_check_actions``).
     """
     features = np.asarray(features, dtype=float)
     actions = _check_actions(actions, features.shape[1], features.shape[0])
@@ -93,6 +96,9 @@ def softmax_score(theta, features, actions):
 
     Returns:
         float array of shape (N, d).
+
+    Raises:
+        ValueError: unless ``actions`` are N integers in 0..A-1 (``_check_actions``).
     """
     features = np.asarray(features, dtype=float)
     actions = _check_actions(actions, features.shape[1], features.shape[0])
@@ -143,7 +149,8 @@ def gaussian_score(mean, log_std, actions):
 
 def returns_to_go(rewards, episode_ends, gamma):
     """G_t = R_{t+1} + gamma G_{t+1} for a batch of episodes laid end to end, G = 0 after each
-    episode's last step.
+    episode's last step. A batch that stops inside an episode ends it there: the rewards after
+    the batch are unknown, so they count as 0 (whether ``episode_ends[-1]`` is set or not).
 
     Args:
         rewards: R_{t+1} of every step, shape (T,).
@@ -152,6 +159,9 @@ def returns_to_go(rewards, episode_ends, gamma):
 
     Returns:
         float array of shape (T,): the return from each step to the end of its own episode.
+
+    Raises:
+        ValueError: if ``episode_ends`` and ``rewards`` differ in shape.
     """
     rewards = np.asarray(rewards, dtype=float)
     ends = np.asarray(episode_ends, dtype=bool)

@@ -136,6 +136,7 @@ ALTERNATIVES = {
         "softmax_log_prob": '''
 def softmax_log_prob(theta, features, actions):
     """Row by row, with the log-sum-exp of numpy's logaddexp."""
+    actions = _check_actions(actions, np.shape(features)[1], len(features))
     out = []
     for x, a in zip(np.asarray(features, dtype=float), actions):
         h = x @ theta
@@ -151,10 +152,13 @@ def gaussian_log_prob(mean, log_std, actions):
 ''',
         "returns_to_go": '''
 def returns_to_go(rewards, episode_ends, gamma):
-    """Episode by episode, with explicit powers of gamma."""
-    rewards = np.asarray(rewards, dtype=float)
+    """Episode by episode, with explicit powers of gamma; the batch's last step ends an episode."""
+    rewards, ends = np.asarray(rewards, dtype=float), np.array(episode_ends, dtype=bool)
+    if ends.shape != rewards.shape:
+        raise ValueError(f"{len(ends)} episode ends for {len(rewards)} rewards")
+    ends[-1:] = True
     out, start = np.zeros(len(rewards)), 0
-    for end in np.flatnonzero(episode_ends):
+    for end in np.flatnonzero(ends):
         for t in range(start, end + 1):
             out[t] = np.sum(rewards[t:end + 1] * gamma ** np.arange(end + 1 - t))
         start = end + 1

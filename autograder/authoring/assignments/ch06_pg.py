@@ -17,6 +17,15 @@ from solutions.pg_figures import p_right
 torch.set_num_threads(1)
 
 
+def _raises_value_error(call):
+    """1 if ``call()`` raises ValueError, else 0 (a report carries numbers only)."""
+    try:
+        call()
+    except ValueError:
+        return 1
+    return 0
+
+
 def _softmax_cases():
     rng = np.random.default_rng(61)
     theta, features, actions = rng.normal(size=3), rng.normal(size=(7, 4, 3)), rng.integers(4, size=7)
@@ -24,7 +33,10 @@ def _softmax_cases():
     return {"theta": theta, "features": features, "actions": actions,
             "log_prob": pg.softmax_log_prob(theta, features, actions),
             "big_log_prob": pg.softmax_log_prob(np.array([1.0, 2.0]), big, np.array([1])),
-            "score": pg.softmax_score(theta, features, actions)}
+            "score": pg.softmax_score(theta, features, actions),
+            # an action index equal to A = 4 (there are 7 states, so only a check against A sees it)
+            "log_prob_error": _raises_value_error(lambda: pg.softmax_log_prob(theta, features, np.array([0, 1, 2, 3, 4, 0, 1]))),
+            "score_error": _raises_value_error(lambda: pg.softmax_score(theta, features, np.array([0, 1, 2, 3, 4, 0, 1])))}
 
 
 def _gaussian_cases():
@@ -40,7 +52,11 @@ def _returns_cases():
     rewards = rng.normal(size=12).round(2)
     ends = np.zeros(12, dtype=bool)
     ends[[2, 3, 8, 11]] = True  # episodes of 3, 1, 5 and 3 steps
-    return {"rewards": rewards, "ends": ends, "returns": pg.returns_to_go(rewards, ends, 0.8)}
+    cut = np.zeros(7, dtype=bool)
+    cut[1] = True  # an episode of 2 steps, then one the batch stops inside of
+    return {"rewards": rewards, "ends": ends, "returns": pg.returns_to_go(rewards, ends, 0.8),
+            "cut_returns": pg.returns_to_go(rewards[:7], cut, 0.7),
+            "shape_error": _raises_value_error(lambda: pg.returns_to_go(rewards[:5], ends[:4], 0.8))}
 
 
 def _reinforce_cases():
@@ -57,6 +73,20 @@ def _reinforce_cases():
 
 
 @lru_cache(maxsize=1)
+def _plain_reinforce_band():
+    """p(right) of REINFORCE without baseline (alpha 2^-13, 100 episodes, from p = 0.05)
+    averaged over 3 runs: the reference's mean over 24 seeds +- 5 standard errors of a 3-run
+    mean. It must exclude 0.05, the p of a theta never updated."""
+    env = gym.make("rlcourse/ShortCorridor-v0", max_episode_steps=500)
+    ps = np.array([p_right(pg.reinforce_corridor(env, 100, 2 ** -13, 1.0, np.random.default_rng(900 + s)).theta)
+                   for s in range(24)])
+    band = 5 * ps.std(ddof=1) / np.sqrt(3)
+    low, high = float(ps.mean() - band), float(ps.mean() + band)
+    assert low > 0.06, "the band must exclude the p(right) = 0.05 of a theta never updated"
+    return {"plain_p_low": low, "plain_p_high": high}
+
+
+@lru_cache(maxsize=1)
 def _corridor_spread():
     """p(right) after 300 episodes with the baseline table, over 12 reference seeds: the mean
     and a band of 4 standard deviations (at least 0.1) around it; and the bounds of the mean
@@ -68,7 +98,7 @@ def _corridor_spread():
     tails = np.array([r.returns[-100:].mean() for r in runs])
     band = max(4 * ps.std(ddof=1), 0.1)
     return {"p_low": float(ps.mean() - band), "p_high": float(ps.mean() + band),
-            "tail_low": float(tails.min() - 3 * tails.std(ddof=1))}
+            "tail_low": float(tails.min() - 3 * tails.std(ddof=1)), **_plain_reinforce_band()}
 
 
 def _tiny_policy_batch():
@@ -103,8 +133,10 @@ def _nstep_cases():
     terminated[5, 1] = True  # the rollout's last step ends an episode in env 1
     out = ac.nstep_returns(torch.as_tensor(rewards), torch.as_tensor(next_values), torch.as_tensor(terminated),
                            torch.as_tensor(truncated), 0.9)
+    no_end = torch.zeros(1, 2, dtype=torch.bool)
+    one_step = ac.nstep_returns(torch.as_tensor(rewards[:1, :2]), torch.as_tensor(next_values[:1, :2]), no_end, no_end, 0.9)
     return {"rewards": rewards, "next_values": next_values, "terminated": terminated, "truncated": truncated,
-            "returns": out.numpy()}
+            "returns": out.numpy(), "one_step_returns": one_step.numpy()}
 
 
 def _a2c_loss_cases():
@@ -179,6 +211,8 @@ def _ddpg_update_cases():
     actor, critic, actor_target, critic_target = _ddpg_nets(70)
     actor_opt = torch.optim.SGD(actor.parameters(), lr=0.1)
     critic_opt = torch.optim.SGD(critic.parameters(), lr=0.1)
+    stale = _ddpg_batch(70)
+    critic(stale.observations, stale.actions).sum().backward()  # gradients left over from elsewhere
     losses = [ddpg.ddpg_update(_ddpg_batch(70 + i), actor, critic, actor_target, critic_target, actor_opt,
                                critic_opt, 0.95, 0.1) for i in range(2)]
     return {"ddpg_losses": losses, "actor_params": _flat(actor), "critic_params": _flat(critic),
@@ -213,7 +247,8 @@ ASSIGNMENT = Assignment("ch06_pg", [
     introduction("Chapter 6 exercises: policy gradient", """
         Use only the random generators you are given (`rng`, a numpy Generator), never
         `np.random.seed`, numpy's global random functions or torch's global seed. Part 1 is
-        numpy; parts 2-4 use torch (CPU, one thread). `rewards[t]` is $R_{t+1}$. The REINFORCE
+        numpy; parts 2-4 use torch (CPU, one thread). Array arguments are numpy arrays in part 1
+        and torch tensors in parts 2-4, as the docstrings say (the tests never pass lists). `rewards[t]` is $R_{t+1}$. The REINFORCE
         updates follow the book's convention: the term of step $t$ carries $\\gamma^t$.
         `terminated` means the next state is terminal (its value is 0); `truncated` (a time
         limit) does not: there the return still bootstraps.
@@ -240,6 +275,16 @@ ASSIGNMENT = Assignment("ch06_pg", [
         big = np.array([[[900.0, 0.0], [0.0, 1.0], [-900.0, 0.0]]])
         check_close(softmax_log_prob(np.array([1.0, 2.0]), big, np.array([1])), $big_log_prob,
                     "softmax_log_prob with preferences of +-900 (subtract the largest before exp)")
+        def raises_value_error(call):
+            try:
+                call()
+            except ValueError:
+                return 1
+            except Exception:
+                return 0
+            return 0
+        check_equal(raises_value_error(lambda: softmax_log_prob($theta, $features, np.array([0, 1, 2, 3, 4, 0, 1]))),
+                    $log_prob_error, "1 if softmax_log_prob raised ValueError for an action outside 0..A-1, else 0")
     """, expected=_softmax_cases),
     Exercise(pg.softmax_score),
     Test("softmax_score_values", 1, visible="""
@@ -253,6 +298,16 @@ ASSIGNMENT = Assignment("ch06_pg", [
     """, hidden="""
         check_close(softmax_score($theta, $features, $actions), $score,
                     "softmax_score on 7 random states with 4 actions and 3 features")
+        def raises_value_error(call):
+            try:
+                call()
+            except ValueError:
+                return 1
+            except Exception:
+                return 0
+            return 0
+        check_equal(raises_value_error(lambda: softmax_score($theta, $features, np.array([0, 1, 2, 3, 4, 0, 1]))),
+                    $score_error, "1 if softmax_score raised ValueError for an action outside 0..A-1, else 0")
     """, expected=_softmax_cases),
     Markdown("""
         A Gaussian policy draws each action dimension from $\\mathcal N(\\mu(s), \\sigma^2)$ with
@@ -294,6 +349,20 @@ ASSIGNMENT = Assignment("ch06_pg", [
     """, hidden="""
         check_close(returns_to_go($rewards, $ends, 0.8), $returns,
                     "returns_to_go of four episodes of 3, 1, 5 and 3 steps, gamma 0.8")
+        cut = np.zeros(7, dtype=bool)
+        cut[1] = True
+        check_close(returns_to_go(np.array($rewards)[:7], cut, 0.7), $cut_returns,
+                    "returns_to_go of a batch of 7 steps that stops inside its second episode, gamma 0.7")
+        def raises_value_error(call):
+            try:
+                call()
+            except ValueError:
+                return 1
+            except Exception:
+                return 0
+            return 0
+        check_equal(raises_value_error(lambda: returns_to_go(np.array($rewards)[:5], np.array($ends)[:4], 0.8)), $shape_error,
+                    "1 if returns_to_go raised ValueError for 5 rewards and 4 episode_ends, else 0")
     """, expected=_returns_cases),
     Markdown("""
         The short corridor (Sutton & Barto Example 13.1, `rlcourse/ShortCorridor-v0`): states 0, 1, 2
@@ -333,9 +402,11 @@ ASSIGNMENT = Assignment("ch06_pg", [
         check_close(theta, [0.0, 0.0], "theta when the baseline equals every return")
         check_close(w, [-2.0, -1.0, 0.0, 0.0], "w when the baseline equals every return")
     """, hidden="""
-        theta, w = reinforce_baseline_update($theta, $w, $states, $actions, $rewards, 0.2, 0.3, 0.9)
+        w_in = np.array($w)
+        theta, w = reinforce_baseline_update($theta, w_in, $states, $actions, $rewards, 0.2, 0.3, 0.9)
         check_close(theta, $baseline_theta, "theta after a random episode of 9 steps with a baseline, gamma 0.9")
         check_close(w, $baseline_w, "w after that episode (alpha_w 0.3)")
+        check_close(w_in, $w, "the array w passed in, after the call (the inputs must not change)")
     """, expected=_reinforce_cases),
     Given((pg.CorridorRun,), "given_corridor_run"),
     Exercise(pg.reinforce_corridor),
@@ -358,6 +429,11 @@ ASSIGNMENT = Assignment("ch06_pg", [
         check_between(np.mean([np.mean(r.returns[-100:]) for r in runs]), $tail_low, -3.0,
                       "the mean return of episodes 201..300 over 2 runs")
         check_equal(np.shape(runs[0].returns), (300,), "the shape of run.returns")
+        # Without alpha_w: plain REINFORCE, alpha 2^-13, 100 episodes from pi(right) = 0.05.
+        plain = [reinforce_corridor(env, 100, 2 ** -13, 1.0, np.random.default_rng(60 + i)) for i in range(3)]
+        check_between(np.mean([softmax_probabilities(np.asarray(r.theta, dtype=float), CORRIDOR_FEATURES)[RIGHT]
+                               for r in plain]), $plain_p_low, $plain_p_high,
+                      "pi(right) after 100 episodes of REINFORCE without baseline, averaged over 3 runs")
     """, expected=_corridor_spread),
     Markdown("""
         ## 3. REINFORCE and A2C in torch
@@ -407,6 +483,9 @@ ASSIGNMENT = Assignment("ch06_pg", [
         got = nstep_returns(torch.as_tensor($rewards), torch.as_tensor($next_values), torch.as_tensor($terminated),
                             torch.as_tensor($truncated), 0.9)
         check_close(got, $returns, "n-step returns of 6 steps of 3 environments with terminated and truncated steps")
+        no_end = torch.zeros(1, 2, dtype=torch.bool)
+        got = nstep_returns(torch.as_tensor($rewards)[:1, :2], torch.as_tensor($next_values)[:1, :2], no_end, no_end, 0.9)
+        check_close(got, $one_step_returns, "n-step returns of a rollout of one step in 2 environments")
     """, expected=_nstep_cases),
     Markdown("""
         The A2C loss: actor $-\\text{mean}(A_t \\ln \\pi(A_t|S_t))$ with the advantage
@@ -549,6 +628,7 @@ ASSIGNMENT = Assignment("ch06_pg", [
             batches.append(Batch(torch.as_tensor(rng.normal(size=(6, 3))), torch.as_tensor(rng.uniform(-2, 2, size=(6, 1))),
                                  torch.as_tensor(rng.normal(size=6).round(2)), torch.as_tensor(rng.normal(size=(6, 3))),
                                  torch.as_tensor(terminated)))
+        critic(batches[0].observations, batches[0].actions).sum().backward()  # gradients left over from elsewhere
         losses = [ddpg_update(b, actor, critic, actor_target, critic_target, actor_opt, critic_opt, 0.95, 0.1)
                   for b in batches]
         flat = lambda *nets: torch.cat([p.detach().flatten() for net in nets for p in net.parameters()])
