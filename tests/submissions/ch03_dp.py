@@ -1,4 +1,6 @@
 """Planted bugs and alternative answers for the chapter 3 exercises."""
+from solutions import dp
+from tests.submissions.editing import edit as _edit
 
 BUGS = {
     # --- bellman_expectation_backup -----------------------------------------------------------
@@ -200,39 +202,19 @@ def value_iteration(mdp, theta=1e-8, max_sweeps=10_000, atol=1e-6):
     return v, greedy_policy(q_from_v(mdp, v), atol), sweep
 '''}),
     # --- largest_contraction_ratio -----------------------------------------------------------
-    "contraction_norm_over_every_state": ({"contraction_measured"}, {"largest_contraction_ratio": '''
-def largest_contraction_ratio(mdp, us, ws, pi=None, sweeps=1):
-    def backup(v):
-        if pi is None:
-            return q_from_v(mdp, v).max(axis=1)
-        return bellman_expectation_backup(mdp, pi, v)
-
-    ratios = []
-    for u, w in zip(np.asarray(us, dtype=float), np.asarray(ws, dtype=float)):
-        tu, tw = u, w
+    "contraction_norm_over_every_state": ({"contraction_measured"}, _edit(
+        dp.largest_contraction_ratio, "np.max(np.abs(tu - tw)[live]) / np.max(np.abs(u - w)[live])",
+        "np.max(np.abs(tu - tw)) / np.max(np.abs(u - w))")),
+    "contraction_of_the_last_sweep_only": ({"contraction_measured"}, _edit(
+        dp.largest_contraction_ratio, """        tu, tw = u, w
         for _ in range(sweeps):
             tu, tw = backup(tu), backup(tw)
-        ratios.append(np.max(np.abs(tu - tw)) / np.max(np.abs(u - w)))
-    return float(np.max(ratios))
-'''}),
-    "contraction_of_the_last_sweep_only": ({"contraction_measured"}, {"largest_contraction_ratio": '''
-def largest_contraction_ratio(mdp, us, ws, pi=None, sweeps=1):
-    live = ~mdp.terminal
-
-    def backup(v):
-        if pi is None:
-            return q_from_v(mdp, v).max(axis=1)
-        return bellman_expectation_backup(mdp, pi, v)
-
-    ratios = []
-    for u, w in zip(np.asarray(us, dtype=float), np.asarray(ws, dtype=float)):
-        for _ in range(sweeps):
+        ratios.append(np.max(np.abs(tu - tw)[live]) / np.max(np.abs(u - w)[live]))""",
+        """        for _ in range(sweeps):
             tu, tw = backup(u), backup(w)
             ratio = np.max(np.abs(tu - tw)[live]) / np.max(np.abs(u - w)[live])
             u, w = tu, tw
-        ratios.append(ratio)
-    return float(np.max(ratios))
-'''}),
+        ratios.append(ratio)""")),
 }
 
 ALTERNATIVES = {
