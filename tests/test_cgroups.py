@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from autograder.grading.sandbox import cgroups
-from autograder.grading import sandbox
+from autograder.grading.sandbox import kernel as sandbox
 from autograder.grading.limits import Limits
 
 LIMIT = 64 * 1024 ** 2  # bytes: small, so that going over it costs little

@@ -9,6 +9,7 @@ import json
 import os
 import re
 import shutil
+import subprocess
 import sys
 import tempfile
 import uuid
@@ -17,6 +18,7 @@ from pathlib import Path
 import nbformat
 import pytest
 from jupyter_core.paths import jupyter_runtime_dir
+from traitlets.utils.importstring import import_item
 
 import autograder
 from autograder.grading.sandbox import cgroups
@@ -26,7 +28,8 @@ from autograder.grading.course import Course, StepResult, configured_limits
 from autograder.grading.limits import Limits
 from autograder.authoring.notebooks import path_of
 from autograder.grading.outcome import out_of_memory_reason, outcome_of
-from autograder.grading.sandbox import KernelReport
+from autograder.grading.sandbox import kernel
+from autograder.grading.sandbox.kernel import KernelReport
 from tests.classroom import (ASSIGNMENT, MAX_SCORE, NAME, WITHOUT_RETURNS, cell, new_course,
                              processes_with, release_of, write_flat)
 from tests.grading import submission
@@ -296,9 +299,24 @@ def test_memory_limit_is_a_course_setting(tmp_path):
     assert configured_limits(tmp_path / "course").memory_bytes == 1024 ** 3
     settings = Course(tmp_path / "course").settings()
     assert Limits.from_json(settings["SandboxKernelManager"]["limits_json"]).memory_bytes == 1024 ** 3
-    assert "autograder.grading.sandbox.SandboxedExecute" in settings["Autograde"]["autograde_preprocessors"]
+    assert "autograder.grading.sandbox.kernel.SandboxedExecute" in settings["Autograde"]["autograde_preprocessors"]
     assert (tmp_path / "course" / ".grading" / "kernels" / "rl-course-sandbox" / "kernel.json").is_file()
     assert MEMORY_LIMIT == 2 * 1024 ** 3
+
+
+def test_the_launcher_imports_no_kernel_manager():
+    """The launcher runs at every kernel start: nbformat, nbgrader and jupyter_client would add
+    seconds of imports to each graded submission."""
+    heavy = ("nbformat", "nbgrader", "jupyter_client", "jsonschema")
+    code = ("import sys, autograder.grading.sandbox.launcher\n"
+            f"print([m for m in {heavy!r} if m in sys.modules])")
+    loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert loaded.stdout.strip() == "[]", loaded.stdout
+
+
+def test_a_configuration_written_before_the_kernel_module_still_loads():
+    assert import_item("autograder.grading.sandbox.SandboxedExecute") is kernel.SandboxedExecute
+    assert import_item("autograder.grading.sandbox.SandboxKernelManager") is kernel.SandboxKernelManager
 
 
 def test_grades_with_the_sandbox_equal_grades_without_it(tmp_path):

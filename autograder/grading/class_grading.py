@@ -48,7 +48,7 @@ from autograder.grading.sandbox.processes import kill_marked
 from autograder.grading.progress import Progress, summary_table
 from autograder.grading.recording import recorder
 from autograder.grading.results import Result, SummaryRow
-from autograder.grading.sandbox import sweep_stale_kernels
+from autograder.grading.sandbox.kernel import sweep_stale_kernels
 from autograder.grading.safe_files import UnsafeFile, read_regular
 from autograder.grading.submissions import STUDENT_ID, collect, submitted_students
 from rlcourse import checks, reports

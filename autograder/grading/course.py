@@ -20,7 +20,8 @@ from nbgrader.coursedir import CourseDirectory
 from nbgrader.plugins.export import CsvExportPlugin
 from traitlets.config import Config, PyFileConfigLoader
 
-from autograder.grading import judging, sandbox
+from autograder.grading import judging
+from autograder.grading.sandbox import kernel
 from autograder.grading.limits import Limits
 from autograder.markers import EARLIER_ANSWERS_KEY
 from autograder.paths import NOTEBOOKS
@@ -68,7 +69,7 @@ def settings(root: Path, db_url: str | None = None, limits: Limits = Limits(),
     """nbgrader settings of a course rooted at ``root``: the one source for the API and the file.
 
     The ``Execute`` step starts the kernel; with ``sandboxed`` (always, except in the tests
-    that compare grades with and without it) it is ``autograder.grading.sandbox.SandboxedExecute``,
+    that compare grades with and without it) it is ``autograder.grading.sandbox.kernel.SandboxedExecute``,
     whose kernels run confined and are held to ``limits`` (CPU time per cell and in all,
     memory and tasks of the kernel with all it starts); nbclient's own per-cell timeout is then
     the wall-clock ceiling.
@@ -84,7 +85,7 @@ def settings(root: Path, db_url: str | None = None, limits: Limits = Limits(),
         "JudgeHiddenTests": {"verdicts_dir": str(verdicts_dir(root))},
         "LimitOutputSize": {"max_chars": limits.output_chars},
         "SandboxKernelManager": {"limits_json": limits.to_json(),
-                                 "kernels_dir": str(sandbox.kernels_dir(root))},
+                                 "kernels_dir": str(kernel.kernels_dir(root))},
         Limits.SECTION: limits.config(),
     }
 
@@ -92,8 +93,9 @@ def settings(root: Path, db_url: str | None = None, limits: Limits = Limits(),
 def _autograde_preprocessors(sandboxed: bool) -> list[str]:
     if not sandboxed:
         return AUTOGRADE_PREPROCESSORS
-    return [("autograder.grading.sandbox.SandboxedExecute" if name == "nbgrader.preprocessors.Execute"
-             else name) for name in AUTOGRADE_PREPROCESSORS]
+    sandboxed_execute = f"{kernel.__name__}.{kernel.SandboxedExecute.__name__}"
+    return [sandboxed_execute if name == "nbgrader.preprocessors.Execute" else name
+            for name in AUTOGRADE_PREPROCESSORS]
 
 
 def _configured(root: Path) -> dict:
@@ -187,7 +189,7 @@ class Course:
             _copy_verdicts(Path(verdicts) / f"{name}.json", target, verdicts_dir(root))
         (root / "nbgrader_config.py").write_text(_config_file(root, db_url, limits),
                                                  encoding="utf-8")
-        sandbox.install_kernelspec(sandbox.kernels_dir(root))
+        kernel.install_kernelspec(kernel.kernels_dir(root))
         course = cls(root, db_url)
         with _venv_on_path(), course.gradebook() as gradebook:
             for name in assignments:

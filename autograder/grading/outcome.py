@@ -102,7 +102,7 @@ def outcome_of(student: str, step, graded_notebook: Path, limits: Limits, kernel
                notes=()) -> Result:
     """The ``Result`` of one nbgrader autograde step, with the inspection's ``notes`` first.
 
-    ``kernels`` are the ``autograder.grading.sandbox.KernelReport`` of the kernels the step ran: one
+    ``kernels`` are the ``autograder.grading.sandbox.kernel.KernelReport`` of the kernels the step ran: one
     that went over its memory or CPU-time limit was stopped with everything it started, so the
     submission was not graded, whatever nbgrader made of the rest.
     """

@@ -9,7 +9,7 @@ workers never share a database or a file; the coordinator alone writes the class
 The kernel is started by nbgrader from the settings in ``autograder.grading.course.settings``; what
 the sandbox reports about it (a kernel stopped at its memory limit) goes into the result. At
 its start a worker removes what killed workers left behind
-(``autograder.grading.sandbox.sweep_stale_kernels``).
+(``autograder.grading.sandbox.kernel.sweep_stale_kernels``).
 
 A worker keeps what does not change from one submission to the next: one ``NbGraderAPI``, one
 session on the scratch gradebook, the released notebook. The scratch gradebook is written
@@ -36,7 +36,7 @@ from autograder.grading.inspection import inspect_submission
 from autograder.grading.outcome import outcome_of
 from autograder.grading.results import Result
 from autograder.grading.safe_files import UnsafeFile, read_regular, replace_folder_with_file
-from autograder.grading.sandbox import sweep_stale_kernels, take_kernel_reports
+from autograder.grading.sandbox.kernel import sweep_stale_kernels, take_kernel_reports
 
 
 def _unsynced_sqlite(connection, _record) -> None:
