@@ -36,11 +36,15 @@ from solutions import dqn, dqn_figures  # noqa: E402
 
 torch.set_num_threads(1)
 
-# Ours: one gradient step every 2 environment steps, the target copied every 250. Chosen on seeds
-# 10-19 (10 seeds x 5e4 steps per setting, batched), never on the benchmark's seeds: 6 of 10
-# reached 475, against 2 of 10 with 64-64, lr 1e-3 and a target copied every 500 steps.
-OURS = dict(hidden=(128, 128), learning_rate=2.3e-3, buffer_size=50_000, batch_size=64, learning_starts=1_000,
+# Ours: one gradient step every 2 environment steps, the target copied every 250, Adam at 1e-3,
+# epsilon down to its floor in the first tenth of the run. Chosen on seeds 10-19 (10 seeds x 5e4
+# steps per setting, batched), never on the benchmark's seeds: 9 of 10 reached 475, against 6 of
+# 10 with lr 2.3e-3 and epsilon decaying over 16% of the run (lr 1e-3 alone: 6 of 10; the shorter
+# decay alone: 6 of 10). Seeds 20-29, run afterwards: 7 of 10 against 8 of 10, so over 20 seeds
+# 16 against 14, and a mean return of 453 against 372 (the lower rate collapses less often).
+OURS = dict(hidden=(128, 128), learning_rate=1e-3, buffer_size=50_000, batch_size=64, learning_starts=1_000,
             train_every=2, target_every=250, epsilon_end=0.04, gamma=0.99)
+EPSILON_DECAY_FRACTION = 0.1  # of the run's steps
 # rl-baselines3-zoo, hyperparams/dqn.yml, CartPole-v1.
 ZOO = dict(learning_rate=2.3e-3, batch_size=64, buffer_size=100_000, learning_starts=1_000, gamma=0.99,
            target_update_interval=10, train_freq=256, gradient_steps=128, exploration_fraction=0.16,
@@ -62,7 +66,7 @@ def evaluate(act, seed, episodes=20):
 
 
 def _config(steps):
-    return dqn.DQNConfig(**OURS, total_steps=steps, epsilon_decay_steps=int(0.16 * steps), eval_every=steps + 1)
+    return dqn.DQNConfig(**OURS, total_steps=steps, epsilon_decay_steps=int(EPSILON_DECAY_FRACTION * steps), eval_every=steps + 1)
 
 
 def ours(seed, steps):
