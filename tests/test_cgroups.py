@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from autograder.grading.sandbox import cgroups
-from autograder.grading.sandbox import kernel as sandbox
+from autograder.grading.sandbox import kernel
 from autograder.grading.limits import Limits
 
 LIMIT = 64 * 1024 ** 2  # bytes: small, so that going over it costs little
@@ -131,9 +131,9 @@ def test_without_cgroups_kernels_get_none_and_the_log_says_so_once(tmp_path, mon
     (tmp_path / "mountinfo").write_text("25 1 8:1 / / rw - ext4 /dev/sda1 rw\n")
     (tmp_path / "cgroup").write_text("0::/\n")
     monkeypatch.setattr(cgroups, "PROC_SELF", tmp_path)
-    monkeypatch.setattr(sandbox, "_cgroups_unusable", False)
-    assert sandbox._new_cgroup(_name(), Limits(memory_bytes=LIMIT)) is None
-    assert sandbox._new_cgroup(_name(), Limits(memory_bytes=LIMIT)) is None
+    monkeypatch.setattr(kernel, "_cgroups_unusable", False)
+    assert kernel._new_cgroup(_name(), Limits(memory_bytes=LIMIT)) is None
+    assert kernel._new_cgroup(_name(), Limits(memory_bytes=LIMIT)) is None
     log = capsys.readouterr().err.splitlines()
     assert len(log) == 1 and "kernels run without a cgroup" in log[0], log
     assert "RLIMIT_AS" in log[0] and "no memory cgroup to use" in log[0]
@@ -253,7 +253,7 @@ def test_a_dead_workers_folder_and_empty_cgroup_are_swept_others_are_kept():
         kept.append(leftover(live_worker.pid, parents))
         kept.append(leftover(dead_pid(), parents))  # ... whose kernel is still running
         cgroups.join(kept[-1][0].folders, still_running.pid)
-        sandbox.sweep_stale_kernels()
+        kernel.sweep_stale_kernels()
         for group, folder in swept:
             assert not folder.exists() and not any(f.exists() for f in group.folders)
         for group, folder in kept:
