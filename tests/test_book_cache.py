@@ -83,10 +83,11 @@ def test_the_digest_lands_in_the_first_code_cell_in_either_option_form():
         assert cells[1].metadata.get("tags", ["hide-input"]) == ["hide-input"]
 
 
-@pytest.mark.slow
-def test_a_page_executes_again_when_an_imported_function_changes_and_only_then(tmp_path):
-    """Real Sphinx builds with the execution cache, on a one-page book that counts its executions."""
-    src, runs = tmp_path / "src", tmp_path / "runs.txt"
+def _mini_book(tmp_path: Path, pages: dict[str, str]) -> Path:
+    """A Sphinx project with myst-nb's execution cache and ``code_inputs``, with ``pages``
+    ({name: code of its one cell}; "index" lists the others) and a package ``pkg`` (modules a,
+    b, unrelated)."""
+    src = tmp_path / "src"
     (src / "pkg").mkdir(parents=True)
     (src / "conf.py").write_text(textwrap.dedent(f"""\
         import sys
@@ -97,7 +98,7 @@ def test_a_page_executes_again_when_an_imported_function_changes_and_only_then(t
         nb_execution_cache_path = {str(tmp_path / "cache")!r}
         nb_execution_raise_on_error = True
         """))
-    (src / "index.md").write_text(textwrap.dedent(f"""\
+    header = textwrap.dedent("""\
         ---
         jupytext:
           text_representation:
@@ -107,26 +108,49 @@ def test_a_page_executes_again_when_an_imported_function_changes_and_only_then(t
           language: python
           name: python3
         ---
-        # Page
+        # Page {name}
 
         ```{{code-cell}} ipython3
-        from pkg import a
-
-        with open({str(runs)!r}, "a") as log:
-            log.write("run\\n")
-        print("value", a.value())
-        ```
-        """))
+        """)
+    for name, code in pages.items():
+        (src / f"{name}.md").write_text(header.format(name=name) + code.rstrip("\n") + "\n```\n")
+    others = [name for name in pages if name != "index"]
+    if others:
+        with (src / "index.md").open("a") as index:
+            index.write("\n```{toctree}\n" + "\n".join(others) + "\n```\n")
     (src / "pkg" / "__init__.py").write_text("")
     (src / "pkg" / "a.py").write_text("from .b import base\n\n\ndef value():\n    return base() + 1\n")
     (src / "pkg" / "b.py").write_text("def base():\n    return 1\n")
     (src / "pkg" / "unrelated.py").write_text("X = 1\n")
+    return src
+
+
+def _counted(runs: Path, name: str) -> str:
+    """A page's code that appends a line to ``runs`` each time it executes and prints a value."""
+    return textwrap.dedent(f"""\
+        from pkg import a
+
+        with open({str(runs)!r}, "a") as log:
+            log.write("{name}\\n")
+        print("value", a.value())
+        """)
+
+
+def _sphinx_build(src: Path, tmp_path: Path) -> None:
+    result = subprocess.run([sys.executable, "-m", "sphinx", "-b", "html", "-W", "-q",
+                             "-d", str(tmp_path / "doctrees"), str(src), str(tmp_path / "html")],
+                            capture_output=True, text=True, cwd=tmp_path)
+    assert result.returncode == 0, result.stdout + result.stderr
+
+
+@pytest.mark.slow
+def test_a_page_executes_again_when_an_imported_function_changes_and_only_then(tmp_path):
+    """Real Sphinx builds with the execution cache, on a one-page book that counts its executions."""
+    runs = tmp_path / "runs.txt"
+    src = _mini_book(tmp_path, {"index": _counted(runs, "index")})
 
     def build() -> tuple[int, str]:
-        result = subprocess.run([sys.executable, "-m", "sphinx", "-b", "html", "-W", "-q",
-                                 "-d", str(tmp_path / "doctrees"), str(src), str(tmp_path / "html")],
-                                capture_output=True, text=True, cwd=tmp_path)
-        assert result.returncode == 0, result.stdout + result.stderr
+        _sphinx_build(src, tmp_path)
         executions = len(runs.read_text().splitlines()) if runs.exists() else 0
         return executions, (tmp_path / "html" / "index.html").read_text(encoding="utf-8")
 
@@ -141,3 +165,25 @@ def test_a_page_executes_again_when_an_imported_function_changes_and_only_then(t
     later = os.stat(src / "pkg" / "b.py").st_mtime + 5
     os.utime(src / "pkg" / "b.py", (later, later))  # touched, not changed: read again, not executed
     assert build()[0] == 2
+
+
+@pytest.mark.slow
+def test_pages_executed_beforehand_come_from_the_cache_in_the_build(tmp_path, monkeypatch):
+    """tools/build_book.py runs the uncached pages in parallel first: the build must find each of
+    them under the key it computes itself, and execute none again."""
+    monkeypatch.syspath_prepend(str(EXT))  # as tools/build_book.py imports it
+    page_execution = importlib.import_module("page_execution")
+    runs = tmp_path / "runs.txt"
+    src = _mini_book(tmp_path, {"index": _counted(runs, "index"), "other": _counted(runs, "other"),
+                                "fails": "raise RuntimeError('page error')"})
+    pages = [src / "index.md", src / "other.md", src / "fails.md"]
+    done = page_execution.execute_uncached(pages, src, tmp_path / "cache", timeout=60, jobs=2)
+    assert set(done) == set(pages) and isinstance(done[src / "other.md"], float)
+    assert "page error" in done[src / "fails.md"]
+    assert sorted(runs.read_text().split()) == ["index", "other"]
+    assert page_execution.execute_uncached(pages[:2], src, tmp_path / "cache", timeout=60) == {}
+    (src / "fails.md").write_text((src / "fails.md").read_text().replace("raise RuntimeError('page error')", "print('fixed')"))
+    _sphinx_build(src, tmp_path)
+    assert sorted(runs.read_text().split()) == ["index", "other"], "the build executed a page again"
+    assert "value 2" in (tmp_path / "html" / "other.html").read_text(encoding="utf-8")
+    assert "fixed" in (tmp_path / "html" / "fails.html").read_text(encoding="utf-8")

@@ -5,7 +5,9 @@
 
 The exercise pages are the nbgrader *release* of each assignment (no solutions, no hidden
 tests), generated into ``book/exercises/`` by the same instructor code that releases them to
-a class. The build treats every warning as an error and prints the page to open.
+a class. The chapter pages that the execution cache lacks run first, one per core
+(``book/_ext/page_execution.py``); Sphinx then finds them all in the cache. The build treats
+every warning as an error and prints the page to open.
 """
 import argparse
 import re
@@ -19,8 +21,12 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
-import nbformat  # noqa: E402
+sys.path.insert(0, str(REPO / "book" / "_ext"))
 
+import nbformat  # noqa: E402
+import yaml  # noqa: E402
+
+import page_execution  # noqa: E402
 from autograder.grading.course import Course  # noqa: E402
 
 EXERCISES = REPO / "book" / "exercises"
@@ -68,6 +74,24 @@ def write_exercise_pages() -> list[Path]:
     return written
 
 
+def toc_pages() -> list[Path]:
+    """The source file of every page in ``_toc.yml``, root first."""
+    toc = yaml.safe_load((REPO / "_toc.yml").read_text(encoding="utf-8"))
+    files = [toc["root"]] + [entry["file"] for part in toc["parts"] for entry in part["chapters"]]
+    return [REPO / f"{name}.md" for name in files if (REPO / f"{name}.md").is_file()]
+
+
+def execute_pages() -> None:
+    """Run the pages the execution cache lacks, in parallel, with the book's execution settings."""
+    execute = yaml.safe_load((REPO / "_config.yml").read_text(encoding="utf-8"))["execute"]
+    start = time.perf_counter()
+    done = page_execution.execute_uncached(toc_pages(), REPO, REPO / execute["cache"], execute["timeout"])
+    if done:
+        times = ", ".join(f"{page.stem} {result:.0f} s" if isinstance(result, float) else f"{page.stem} FAILED"
+                          for page, result in done.items())
+        print(f"executed {len(done)} page(s) in {time.perf_counter() - start:.0f} s ({times})")
+
+
 def build_html() -> int:
     command = [str(Path(sys.executable).parent / "jupyter-book"), "build", str(REPO),
                "--builder", "html", "-W", "-n", "--keep-going"]
@@ -82,6 +106,7 @@ def main(argv=None) -> int:
     if args.clean and BUILD.exists():
         shutil.rmtree(BUILD)
     write_exercise_pages()
+    execute_pages()
     status = build_html()
     elapsed = time.perf_counter() - start
     index = BUILD / "html" / "index.html"
