@@ -5,6 +5,7 @@ The course directory is what nbgrader expects (``source/``, ``release/``, ``subm
 nbgrader's own apps through ``NbGraderAPI``, so an instructor may also use the plain
 ``nbgrader`` commands in the same directory.
 """
+import functools
 import json
 import os
 import re
@@ -14,7 +15,11 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
+import nbgrader.api
+from alembic.config import Config as AlembicConfig
+from alembic.script import ScriptDirectory
 from nbgrader.api import Gradebook, MissingEntry
+from nbgrader.dbutil import ALEMBIC_DIR
 from nbgrader.apps import NbGraderAPI
 from nbgrader.coursedir import CourseDirectory
 from nbgrader.plugins.export import CsvExportPlugin
@@ -130,6 +135,24 @@ def venv_path() -> str:
     """PATH with this venv's ``bin/`` first: nbgrader runs the ``alembic`` and ``jupyter``
     executables from PATH."""
     return str(Path(sys.executable).parent) + os.pathsep + os.environ.get("PATH", "")
+
+
+@functools.cache
+def alembic_head() -> str:
+    """The newest revision of nbgrader's gradebook schema, read from nbgrader's migration
+    scripts in this process (in some milliseconds).
+
+    nbgrader stamps every gradebook it creates with this revision, and finds it by starting an
+    ``alembic heads`` process each time: some 3 s of CPU, paid by every course set up and by
+    every grading worker's scratch course. ``nbgrader.api.get_alembic_version`` is this
+    function instead (set below); nbgrader's own code still creates and stamps the database.
+    """
+    config = AlembicConfig()
+    config.set_main_option("script_location", ALEMBIC_DIR)
+    return ScriptDirectory.from_config(config).get_current_head()
+
+
+nbgrader.api.get_alembic_version = alembic_head
 
 
 @contextmanager
