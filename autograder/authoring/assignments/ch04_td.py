@@ -117,7 +117,9 @@ def _target_cases():
 
 
 def _mc_control_cases():
-    env = gym.make("CliffWalking-v1")
+    # Cut at 300 steps (73 state-action pairs, 22 falls): a whole random episode takes some
+    # 15,000 steps, and their literal would cost every graded notebook a second to run.
+    env = gym.make("CliffWalking-v1", max_episode_steps=300)
     rng = np.random.default_rng(16)
     episode = intro.run_episode(env, intro.uniform_random_policy(4), rng, seed=0)
     q, counts = np.zeros((48, 4)), np.zeros((48, 4), dtype=np.int64)

@@ -474,7 +474,7 @@ def hidden_mc_control_update_values():
     q, counts = np.zeros((48, 4)), np.zeros((48, 4), dtype=np.int64)
     episode = Episode(observations=EXPECTED.observations, actions=EXPECTED.actions, rewards=EXPECTED.rewards)
     mc_control_update(q, counts, episode, 0.9)
-    check_close(q, EXPECTED.q, "Q after a random episode of cliff walking, gamma = 0.9")
+    check_close(q, EXPECTED.q, "Q after 300 steps of a random episode of cliff walking, gamma = 0.9")
     check_equal(counts, EXPECTED.counts, "N after that episode")
 
 
