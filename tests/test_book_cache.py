@@ -177,6 +177,8 @@ def test_pages_executed_beforehand_come_from_the_cache_in_the_build(tmp_path, mo
     src = _mini_book(tmp_path, {"index": _counted(runs, "index"), "other": _counted(runs, "other"),
                                 "fails": "raise RuntimeError('page error')"})
     pages = [src / "index.md", src / "other.md", src / "fails.md"]
+    assert page_execution.execute_uncached(pages, src, tmp_path / "cache", timeout=60,
+                                           exclude=("*.md",)) == {}  # as execute.exclude_patterns
     done = page_execution.execute_uncached(pages, src, tmp_path / "cache", timeout=60, jobs=2)
     assert set(done) == set(pages) and isinstance(done[src / "other.md"], float)
     assert "page error" in done[src / "fails.md"]

@@ -19,9 +19,7 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(REPO))
-
-sys.path.insert(0, str(REPO / "book" / "_ext"))
+sys.path[:0] = [str(REPO), str(REPO / "book" / "_ext")]  # the course's packages; page_execution
 
 import nbformat  # noqa: E402
 import yaml  # noqa: E402
@@ -85,7 +83,8 @@ def execute_pages() -> None:
     """Run the pages the execution cache lacks, in parallel, with the book's execution settings."""
     execute = yaml.safe_load((REPO / "_config.yml").read_text(encoding="utf-8"))["execute"]
     start = time.perf_counter()
-    done = page_execution.execute_uncached(toc_pages(), REPO, REPO / execute["cache"], execute["timeout"])
+    done = page_execution.execute_uncached(toc_pages(), REPO, REPO / execute["cache"], execute["timeout"],
+                                           exclude=tuple(execute.get("exclude_patterns", ())))
     if done:
         times = ", ".join(f"{page.stem} {result:.0f} s" if isinstance(result, float) else f"{page.stem} FAILED"
                           for page, result in done.items())

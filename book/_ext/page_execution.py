@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import os
 from concurrent.futures import ProcessPoolExecutor
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 
 from jupyter_cache import get_cache
 from jupyter_cache.base import CacheBundleIn
@@ -36,15 +36,19 @@ def prepared_notebook(page: Path, root: Path):
 
 def _execute(notebook, cwd: str, timeout: int):
     """Run ``notebook`` in a fresh kernel: (the executed notebook, seconds, error text or None)."""
-    result = single_nb_execution(notebook, cwd=cwd, timeout=timeout, allow_errors=False)
+    try:
+        result = single_nb_execution(notebook, cwd=cwd, timeout=timeout, allow_errors=False)
+    except Exception as error:  # e.g. a kernel that died: the build runs the page again and says why
+        return notebook, 0.0, f"{type(error).__name__}: {error}"
     return result.nb, result.time, result.exc_string if result.err is not None else None
 
 
 def execute_uncached(pages: list[Path], root: Path, cache_path: Path, timeout: int,
-                     jobs: int | None = None) -> dict[Path, float | str]:
+                     jobs: int | None = None, exclude: tuple[str, ...] = ()) -> dict[Path, float | str]:
     """Execute the notebook pages among ``pages`` that ``cache_path`` lacks, ``jobs`` at a time
     (default: the number of cores), each in its own folder as the build would, and cache the
-    ones that succeed.
+    ones that succeed. Pages whose path relative to ``root`` matches a glob of ``exclude`` are
+    left alone, as the book's ``execute.exclude_patterns``.
 
     Returns:
         {page: seconds it took, or the error's text} for each page that was executed.
@@ -52,6 +56,8 @@ def execute_uncached(pages: list[Path], root: Path, cache_path: Path, timeout: i
     cache = get_cache(str(cache_path))
     pending = {}
     for page in pages:
+        if any(PurePosixPath(page.relative_to(root).as_posix()).match(glob) for glob in exclude):
+            continue
         notebook = prepared_notebook(page, root)
         if notebook is None:
             continue
