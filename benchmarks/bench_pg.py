@@ -11,7 +11,8 @@
    on the same seeds and budget, and the CPU ratio.
 2. A2C on CartPole-v1 (ours: ``solutions.actor_critic.train_a2c``, 8 environments, 5-step
    rollouts (``OURS_A2C``); SB3's A2C with the zoo settings, 8 environments): evaluation return, CPU seconds,
-   and the first evaluated step at which each reached 475.
+   and the first evaluated step at which each reached 475. Both evaluate their greedy policy over
+   5 episodes every 8,000 steps for the whole run, and both CPU columns include those evaluations.
 3. Figures 13.1/13.2 (100 runs x 1000 episodes, 4 curves) as the page computes them
    (``solutions.pg_figures``: each run a loop compiled with numba, compiled beforehand), against a per-run loop through the gymnasium API
    (``policy_gradient.reinforce_corridor``), timed on ``--loop-runs`` runs per curve and
@@ -109,25 +110,28 @@ def sb3_a2c(seed, steps):
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.env_util import make_vec_env
 
-    class FirstSolved(BaseCallback):
+    class Evaluations(BaseCallback):
+        """Every 8,000 steps, 5 greedy episodes, as ``train_a2c`` evaluates ours; notes the first
+        step at which they average 475 or more."""
+
         def __init__(self):
             super().__init__()
             self.reached, self.next_eval = None, 8_000
 
         def _on_step(self):
-            if self.reached is None and self.num_timesteps >= self.next_eval:
+            if self.num_timesteps >= self.next_eval:
                 self.next_eval += 8_000
                 score = evaluate(lambda o: int(self.model.predict(o, deterministic=True)[0]), "CartPole-v1", seed, 5)
-                if score >= 475:
+                if score >= 475 and self.reached is None:
                     self.reached = self.num_timesteps
             return True
 
     model = A2C("MlpPolicy", make_vec_env("CartPole-v1", n_envs=8, seed=seed), seed=seed, device="cpu",
                 verbose=0, **ZOO_A2C)
-    callback = FirstSolved()
+    callback = Evaluations()
     start = time.process_time()
     model.learn(total_timesteps=steps, callback=callback)
-    cpu = time.process_time() - start  # includes the callback's evaluations, as ours does
+    cpu = time.process_time() - start  # the callback's evaluations included, as in ours
     return evaluate(lambda o: int(model.predict(o, deterministic=True)[0]), "CartPole-v1", seed), cpu, callback.reached
 
 
