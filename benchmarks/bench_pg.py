@@ -12,7 +12,8 @@
 2. A2C on CartPole-v1 (ours: ``solutions.actor_critic.train_a2c``, 8 environments, 5-step
    rollouts (``OURS_A2C``); SB3's A2C with the zoo settings, 8 environments): evaluation return, CPU seconds,
    and the first evaluated step at which each reached 475. Both evaluate their greedy policy over
-   5 episodes every 8,000 steps for the whole run, and both CPU columns include those evaluations.
+   5 episodes every 8,000 steps for the whole run; the CPU columns are the training's alone (the
+   evaluations' CPU seconds, timed apart, are printed beside them).
 3. Figures 13.1/13.2 (100 runs x 1000 episodes, 4 curves) as the page computes them
    (``solutions.pg_figures``: each run a loop compiled with numba, compiled beforehand), against a per-run loop through the gymnasium API
    (``policy_gradient.reinforce_corridor``), timed on ``--loop-runs`` runs per curve and
@@ -98,11 +99,32 @@ def sb3_ddpg(seed, steps):
     return evaluate(lambda o: model.predict(o, deterministic=True)[0], "Pendulum-v1", seed), cpu
 
 
+class EvaluationClock:
+    """``function``, counting the process CPU seconds spent in its calls."""
+
+    def __init__(self, function):
+        self.function, self.seconds = function, 0.0
+
+    def __call__(self, *args, **kwargs):
+        start = time.process_time()
+        try:
+            return self.function(*args, **kwargs)
+        finally:
+            self.seconds += time.process_time() - start
+
+
 def ours_a2c(seed, steps):
-    run = actor_critic.train_a2c(actor_critic.A2CConfig(**OURS_A2C, total_steps=steps, eval_every=8_000), seed)
+    """(final return, training CPU s, first step evaluated at >= 475 or None, evaluations' CPU s)."""
+    clock = EvaluationClock(actor_critic.evaluate_policy)
+    actor_critic.evaluate_policy = clock  # train_a2c looks it up at each evaluation
+    try:
+        run = actor_critic.train_a2c(actor_critic.A2CConfig(**OURS_A2C, total_steps=steps, eval_every=8_000), seed)
+    finally:
+        actor_critic.evaluate_policy = clock.function
     reached = run.eval_steps[run.eval_returns >= 475]
     act = lambda o: int(run.actor(torch.as_tensor(o, dtype=torch.float32)).argmax())  # noqa: E731
-    return evaluate(act, "CartPole-v1", seed), run.cpu_seconds, int(reached[0]) if len(reached) else None
+    return (evaluate(act, "CartPole-v1", seed), run.cpu_seconds - clock.seconds,
+            int(reached[0]) if len(reached) else None, clock.seconds)
 
 
 def sb3_a2c(seed, steps):
@@ -116,12 +138,12 @@ def sb3_a2c(seed, steps):
 
         def __init__(self):
             super().__init__()
-            self.reached, self.next_eval = None, 8_000
+            self.reached, self.next_eval, self.clock = None, 8_000, EvaluationClock(evaluate)
 
         def _on_step(self):
             if self.num_timesteps >= self.next_eval:
                 self.next_eval += 8_000
-                score = evaluate(lambda o: int(self.model.predict(o, deterministic=True)[0]), "CartPole-v1", seed, 5)
+                score = self.clock(lambda o: int(self.model.predict(o, deterministic=True)[0]), "CartPole-v1", seed, 5)
                 if score >= 475 and self.reached is None:
                     self.reached = self.num_timesteps
             return True
@@ -131,17 +153,19 @@ def sb3_a2c(seed, steps):
     callback = Evaluations()
     start = time.process_time()
     model.learn(total_timesteps=steps, callback=callback)
-    cpu = time.process_time() - start  # the callback's evaluations included, as in ours
-    return evaluate(lambda o: int(model.predict(o, deterministic=True)[0]), "CartPole-v1", seed), cpu, callback.reached
+    cpu = time.process_time() - start - callback.clock.seconds
+    return (evaluate(lambda o: int(model.predict(o, deterministic=True)[0]), "CartPole-v1", seed), cpu,
+            callback.reached, callback.clock.seconds)
 
 
-def table(title, rows, target):
+def table(title, rows, target, extra_header=""):
+    """rows: (seed, (our return, our CPU s), (SB3's return, SB3's CPU s) or None[, extra text])."""
     print(title)
     print(f"{'seed':>4} {'ours return':>11} {'ours CPU s':>10} {'SB3 return':>10} {'SB3 CPU s':>9} {'CPU ratio':>9}"
-          f"{'  first >= 475 (ours / SB3)' if len(rows[0]) > 3 else ''}")
+          f"{'  ' + extra_header if extra_header else ''}")
     for seed, row in enumerate(rows):
         mine, theirs = row[1], row[2]
-        extra = f"  {row[3]} / {row[4]}" if len(row) > 3 else ""
+        extra = f"  {row[3]}" if len(row) > 3 else ""
         if theirs is None:
             print(f"{seed:>4} {mine[0]:>11.1f} {mine[1]:>10.1f} {'-':>10} {'-':>9} {'-':>9}{extra}")
         else:
@@ -178,12 +202,15 @@ def main(argv=None) -> int:
         rows = []
         for seed in range(args.seeds):
             mine = ours_a2c(seed, args.a2c_steps)
-            theirs = sb3_a2c(seed, args.sb3_a2c_steps) if sb3 else None
-            rows.append((seed, mine[:2], theirs[:2] if theirs else None, mine[2], theirs[2] if theirs else "-"))
+            theirs = sb3_a2c(seed, args.sb3_a2c_steps) if sb3 else (None, None, "-", None)
+            evaluations = f"{mine[3]:.1f} / " + ("-" if theirs[3] is None else f"{theirs[3]:.1f}")
+            rows.append((seed, mine[:2], theirs[:2] if sb3 else None,
+                         f"{mine[2]} / {theirs[2]}".ljust(27) + evaluations))
         good = sum(r[1][0] >= 475 for r in rows)
         table(f"A2C on CartPole-v1, ours {args.a2c_steps} / SB3 {args.sb3_a2c_steps} env steps, greedy return over "
-              "10 episodes", rows, f"ours at least 475 on {good} of {args.seeds} seeds "
-              "(target: 4 of 5, at most half of SB3's CPU)")
+              "10 episodes; CPU of the training, evaluations apart", rows,
+              f"ours at least 475 on {good} of {args.seeds} seeds (target: 4 of 5, at most half of SB3's CPU)",
+              extra_header="first >= 475 (ours / SB3)  evaluations' CPU s (ours / SB3)")
 
     if not args.skip_corridor:
         curves = ((2 ** -12, None), (2 ** -13, None), (2 ** -14, None), (2 ** -9, 2 ** -6))
