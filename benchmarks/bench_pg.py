@@ -202,10 +202,10 @@ def main(argv=None) -> int:
         rows = []
         for seed in range(args.seeds):
             mine = ours_a2c(seed, args.a2c_steps)
-            theirs = sb3_a2c(seed, args.sb3_a2c_steps) if sb3 else (None, None, "-", None)
-            evaluations = f"{mine[3]:.1f} / " + ("-" if theirs[3] is None else f"{theirs[3]:.1f}")
-            rows.append((seed, mine[:2], theirs[:2] if sb3 else None,
-                         f"{mine[2]} / {theirs[2]}".ljust(27) + evaluations))
+            theirs = sb3_a2c(seed, args.sb3_a2c_steps) if sb3 else None
+            reached = f"{mine[2]} / {theirs[2] if theirs else '-'}"
+            evaluations = f"{mine[3]:.1f} / " + (f"{theirs[3]:.1f}" if theirs else "-")
+            rows.append((seed, mine[:2], theirs[:2] if theirs else None, reached.ljust(27) + evaluations))
         good = sum(r[1][0] >= 475 for r in rows)
         table(f"A2C on CartPole-v1, ours {args.a2c_steps} / SB3 {args.sb3_a2c_steps} env steps, greedy return over "
               "10 episodes; CPU of the training, evaluations apart", rows,

@@ -16,8 +16,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import nbgrader.api
-from alembic.config import Config as AlembicConfig
-from alembic.script import ScriptDirectory
 from nbgrader.api import Gradebook, MissingEntry
 from nbgrader.apps import NbGraderAPI
 from nbgrader.coursedir import CourseDirectory
@@ -146,7 +144,11 @@ def alembic_head() -> str:
     ``alembic heads`` process each time: some 3 s of CPU, paid by every course set up and by
     every grading worker's scratch course. ``nbgrader.api.get_alembic_version`` is this
     function instead (set below); nbgrader's own code still creates and stamps the database.
+    alembic is imported here, when a gradebook is created, not with this module (0.15 s).
     """
+    from alembic.config import Config as AlembicConfig
+    from alembic.script import ScriptDirectory
+
     config = AlembicConfig()
     config.set_main_option("script_location", ALEMBIC_DIR)
     return ScriptDirectory.from_config(config).get_current_head()
