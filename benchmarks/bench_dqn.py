@@ -7,8 +7,8 @@ DQN on CartPole-v1: the reference (``solutions.dqn.train_dqn``, one torch thread
 evaluation episodes and the CPU seconds of the run; the same seeds trained side by side in one
 batched run (``solutions.dqn_figures.train_dqn_batched``, as the book page trains them), with its
 CPU seconds per seed; beside them Stable-Baselines3's DQN with the rl-baselines3-zoo
-hyperparameters for CartPole-v1 on the same seeds and budget, and the CPU ratio of the batched
-run to SB3. Stable-Baselines3 is not part of the course environment; create a separate one for it:
+hyperparameters for CartPole-v1 on the same seeds and budget, and the CPU ratios of both of ours
+to SB3. Stable-Baselines3 is not part of the course environment; create a separate one for it:
 
     python3.11 -m venv .venv-bench
     .venv-bench/bin/pip install -r requirements.lock -r benchmarks/requirements-baselines.txt
@@ -42,6 +42,9 @@ torch.set_num_threads(1)
 # 10 with lr 2.3e-3 and epsilon decaying over 16% of the run (lr 1e-3 alone: 6 of 10; the shorter
 # decay alone: 6 of 10). Seeds 20-29, run afterwards: 7 of 10 against 8 of 10, so over 20 seeds
 # 16 against 14, and a mean return of 453 against 372 (the lower rate collapses less often).
+# With Adam's fused kernel (solutions.dqn.new_networks; the same update, rounded differently, so
+# each seed takes another path), seeds 10-29 reached 475 on 17 of 20 batched and 19 of 20 one seed
+# per run: about 85% per seed, so 4 of 5 seeds is likely (about 0.84), not certain.
 OURS = dict(hidden=(128, 128), learning_rate=1e-3, buffer_size=50_000, batch_size=64, learning_starts=1_000,
             train_every=2, target_every=250, epsilon_end=0.04, gamma=0.99)
 EPSILON_DECAY_FRACTION = 0.1  # of the run's steps
@@ -108,11 +111,12 @@ def main(argv=None) -> int:
 
     print(f"DQN on CartPole-v1, {args.steps} env steps, greedy return over 20 episodes, one torch thread")
     print("ours: one seed per run (train_dqn) and all seeds in one batched run (train_dqn_batched, "
-          "CPU seconds per seed); the ratio is the batched run's CPU over SB3's")
-    print(f"{'seed':>4} {'ours':>6} {'CPU s':>6} {'batched':>7} {'CPU s':>6} {'SB3':>6} {'CPU s':>6} {'ratio':>6}")
+          "CPU seconds per seed); the ratios are each one's CPU over SB3's")
+    print(f"{'seed':>4} {'ours':>6} {'CPU s':>6} {'batched':>7} {'CPU s':>6} {'SB3':>6} {'CPU s':>6} "
+          f"{'ratio':>6} {'ratio batched':>13}")
     seeds = list(range(args.seeds))
     batched = ours_batched(seeds, args.steps)
-    solved, solved_batched, ratios = 0, 0, []
+    solved, solved_batched, ratios, ratios_batched = 0, 0, [], []
     for seed, (batched_return, batched_cpu) in zip(seeds, batched):
         ours_return, ours_cpu = ours(seed, args.steps)
         solved += ours_return >= 475
@@ -122,12 +126,14 @@ def main(argv=None) -> int:
         if baseline is None:
             print(f"{row} {'SB3 needs .venv-bench (see docstring)':>40}")
             continue
-        ratios.append(batched_cpu / baseline[1])
-        print(f"{row} {baseline[0]:>6.1f} {baseline[1]:>6.1f} {ratios[-1]:>6.2f}")
+        ratios.append(ours_cpu / baseline[1])
+        ratios_batched.append(batched_cpu / baseline[1])
+        print(f"{row} {baseline[0]:>6.1f} {baseline[1]:>6.1f} {ratios[-1]:>6.2f} {ratios_batched[-1]:>13.2f}")
     print(f"a return of 475 or more: ours on {solved}, batched on {solved_batched} of {args.seeds} seeds "
           "(target: 4 of 5)")
     if ratios:
-        print(f"median CPU ratio batched / SB3: {np.median(ratios):.2f} (target: at most 0.5)")
+        print(f"CPU ratio to SB3, per seed at most (target: 0.5): ours {max(ratios):.2f}, "
+              f"batched {max(ratios_batched):.2f}")
     return 0
 
 

@@ -181,7 +181,10 @@ def _corridor():
 
 
 def _corridor_q(config, seed):
-    q_net, target_net, optimizer = dqn.new_networks(config, 6, 2, seed, torch.float64)
+    """Q(s, .) of cells 0..4 after the corridor test cells' run (networks and Adam made as they make them)."""
+    torch.manual_seed(seed)
+    q_net, target_net = (dqn.mlp([6, *config.hidden, 2], dtype=torch.float64) for _ in range(2))
+    optimizer = torch.optim.Adam(q_net.parameters(), lr=config.learning_rate)
     dqn.dqn_learn(_corridor(), q_net, target_net, optimizer, config, np.random.default_rng(seed), seed=seed)
     with torch.no_grad():
         return q_net(torch.eye(6, dtype=torch.float64))[:5].numpy()
