@@ -42,7 +42,7 @@ torch.set_num_threads(1)
 # 10 with lr 2.3e-3 and epsilon decaying over 16% of the run (lr 1e-3 alone: 6 of 10; the shorter
 # decay alone: 6 of 10). Seeds 20-29, run afterwards: 7 of 10 against 8 of 10, so over 20 seeds
 # 16 against 14, and a mean return of 453 against 372 (the lower rate collapses less often).
-# With Adam's fused kernel (solutions.dqn.new_networks; the same update, rounded differently, so
+# With Adam's fused kernel (solutions.dqn.new_optimizer; the same update, rounded differently, so
 # each seed takes another path), seeds 10-29 reached 475 on 17 of 20 batched and 19 of 20 one seed
 # per run: about 85% per seed, so 4 of 5 seeds is likely (about 0.84), not certain.
 OURS = dict(hidden=(128, 128), learning_rate=1e-3, buffer_size=50_000, batch_size=64, learning_starts=1_000,

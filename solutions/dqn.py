@@ -420,15 +420,25 @@ def dqn_learn(env, q_net, target_net, optimizer, config, rng, seed=None, on_step
     return episode_returns, buffer
 
 
-def new_networks(config: DQNConfig, observation_size: int, n_actions: int, seed: int, dtype=torch.float32):
-    """(q_net, target_net, optimizer) for ``config``: q_net's weights from torch.manual_seed(seed),
-    target_net a copy, Adam over q_net (torch's fused kernel: the same update in one pass over all
-    parameters, about 0.4 of the plain loop's CPU on these small networks)."""
+def new_q_net(config: DQNConfig, observation_size: int, n_actions: int, seed: int, dtype=torch.float32):
+    """The config's Q-network (``mlp``), its weights from torch.manual_seed(seed)."""
     torch.manual_seed(seed)
-    q_net = mlp([observation_size, *config.hidden, n_actions], dtype=dtype)
+    return mlp([observation_size, *config.hidden, n_actions], dtype=dtype)
+
+
+def new_optimizer(config: DQNConfig, parameters) -> torch.optim.Optimizer:
+    """Adam at the config's rate, with torch's fused kernel: the same update in one pass over all
+    parameters, about 0.4 of the plain loop's CPU on these small networks."""
+    return torch.optim.Adam(parameters, lr=config.learning_rate, fused=True)
+
+
+def new_networks(config: DQNConfig, observation_size: int, n_actions: int, seed: int, dtype=torch.float32):
+    """(q_net, target_net, optimizer) for ``config``: ``new_q_net``, target_net a copy,
+    ``new_optimizer`` over q_net."""
+    q_net = new_q_net(config, observation_size, n_actions, seed, dtype)
     target_net = mlp([observation_size, *config.hidden, n_actions], dtype=dtype)
     hard_update(target_net, q_net)
-    return q_net, target_net, torch.optim.Adam(q_net.parameters(), lr=config.learning_rate, fused=True)
+    return q_net, target_net, new_optimizer(config, q_net.parameters())
 
 
 def train_dqn(config: DQNConfig, seed: int, dtype=torch.float32) -> DQNRun:

@@ -112,9 +112,9 @@ def train_dqn_batched(config: dqn.DQNConfig, seeds, dtype=torch.float32) -> list
     envs = [dqn.make_env(config) for _ in seeds]
     eval_envs = [dqn.make_env(config) for _ in seeds]
     obs_size, n_actions = int(np.prod(envs[0].observation_space.shape)), int(envs[0].action_space.n)
-    nets = [dqn.new_networks(config, obs_size, n_actions, seed, dtype)[0] for seed in seeds]
+    nets = [dqn.new_q_net(config, obs_size, n_actions, seed, dtype) for seed in seeds]
     q_net, target_net = StackedMLP(nets), StackedMLP(nets)
-    optimizer = torch.optim.Adam(q_net.parameters(), lr=config.learning_rate, fused=True)  # as dqn.new_networks
+    optimizer = dqn.new_optimizer(config, q_net.parameters())
     rngs = [np.random.default_rng(seed) for seed in seeds]
     np_dtype = np.float64 if dtype == torch.float64 else np.float32
     buffers = [dqn.new_replay_buffer(config.buffer_size, envs[0].observation_space.shape, dtype=np_dtype)
